@@ -1,4 +1,4 @@
-"""Engine adapters implementing the :mod:`vehiclemodels.port` backend protocol.
+"""Engine adapters implementing the :mod:`railmdo.vehiclemodels.port` backend protocol.
 
 Backends are found by name: the built-in ones and any installed package's entry points in the
 group ``railmdo.backends`` (a ``name = "module:Class"`` pointing at a backend class or factory).
@@ -9,12 +9,12 @@ from __future__ import annotations
 from importlib import import_module
 from importlib.metadata import entry_points
 
-from vehiclemodels.port import Backend
+from railmdo.vehiclemodels.port import Backend
 
 ENTRY_POINT_GROUP = "railmdo.backends"
 _BUILTIN = {
-    "exudyn": "adapters.exudyn_backend:ExudynBackend",
-    "reference": "adapters.reference:ReferenceBackend",
+    "exudyn": "railmdo.adapters.exudyn_backend:ExudynBackend",
+    "reference": "railmdo.adapters.reference:ReferenceBackend",
 }
 
 

@@ -13,8 +13,7 @@ from dataclasses import dataclass, field
 
 import exudyn as exu
 import numpy as np
-
-from vehiclemodels.layout import (
+from railmdo.vehiclemodels.layout import (
     LATERAL_COORDINATES,
     RIGID_INDEX,
     Contact,
@@ -22,8 +21,8 @@ from vehiclemodels.layout import (
     build_layout,
     lateral_labels,
 )
-from vehiclemodels.port import BackendBase, Capability, LateralMatrices, MassMatrix
-from vehiclemodels.vehicle import Vehicle
+from railmdo.vehiclemodels.port import BackendBase, Capability, LateralMatrices, MassMatrix
+from railmdo.vehiclemodels.vehicle import Vehicle
 
 
 @dataclass

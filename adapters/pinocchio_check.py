@@ -1,9 +1,9 @@
 """Pinocchio cross-check of the rigid-body inertias that the Exudyn backend builds.
 
-The seven bodies of :func:`vehiclemodels.layout.build_layout` become a Pinocchio model of seven
-free-flyer joints hanging from the universe, each carrying its body with the centre of gravity at
-the joint origin. Pinocchio's joint-space inertia matrix (``crba``), total mass and centre of mass
-are then compared with Exudyn's mass matrix and with the vehicle data.
+The seven bodies of :func:`railmdo.vehiclemodels.layout.build_layout` become a Pinocchio
+model of seven free-flyer joints hanging from the universe, each carrying its body with the centre
+of gravity at the joint origin. Pinocchio's joint-space inertia matrix (``crba``), total mass
+and centre of mass are then compared with Exudyn's mass matrix and with the vehicle data.
 
 Conventions (pin 4.1, exudyn 1.13.6; checked with small scripts, see ENGINE_NOTES):
 
@@ -30,10 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-
-from adapters.exudyn_backend import ExudynBackend
-from vehiclemodels.layout import Layout, build_layout
-from vehiclemodels.vehicle import Vehicle
+from railmdo.adapters.exudyn_backend import ExudynBackend
+from railmdo.vehiclemodels.layout import Layout, build_layout
+from railmdo.vehiclemodels.vehicle import Vehicle
 
 #: Relative tolerance of the cross-check (round-off level: both sides are closed-form).
 TOLERANCE = 1e-12

@@ -13,8 +13,7 @@ wheel-rail forces are the linear Kalker creep forces of the classical wheelset e
 from __future__ import annotations
 
 import numpy as np
-
-from vehiclemodels.layout import (
+from railmdo.vehiclemodels.layout import (
     LATERAL_COORDINATES,
     RIGID_INDEX,
     Contact,
@@ -22,8 +21,8 @@ from vehiclemodels.layout import (
     build_layout,
     lateral_labels,
 )
-from vehiclemodels.port import BackendBase, Capability, LateralMatrices
-from vehiclemodels.vehicle import Vehicle
+from railmdo.vehiclemodels.port import BackendBase, Capability, LateralMatrices
+from railmdo.vehiclemodels.vehicle import Vehicle
 
 
 def _skew(r: np.ndarray) -> np.ndarray:

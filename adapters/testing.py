@@ -2,7 +2,7 @@
 
 Use it from a test of your own backend package::
 
-    from adapters.testing import assert_conforms
+    from railmdo.adapters.testing import assert_conforms
     def test_my_backend():
         assert_conforms(MyBackend())
 
@@ -19,11 +19,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from railmdo.vehiclemodels.layout import lateral_labels
+from railmdo.vehiclemodels.port import Backend, Capability, CapabilityError, LateralMatrices
+from railmdo.vehiclemodels.vehicle import PRESETS, Vehicle, load_vehicle
 from scipy.optimize import linear_sum_assignment
-
-from vehiclemodels.layout import lateral_labels
-from vehiclemodels.port import Backend, Capability, CapabilityError, LateralMatrices
-from vehiclemodels.vehicle import PRESETS, Vehicle, load_vehicle
 
 #: Relative agreement of lateral eigenvalues with the reference backend. Two exact assemblies of
 #: the same linear equations differ by round-off only (about 1e-14 measured); 1e-8 leaves room
@@ -64,7 +63,7 @@ def backend_agreement(
     vehicle: Vehicle, backend: str = "exudyn", reference: str = "reference"
 ) -> dict:
     """Eigenvalue agreement of two registered backends on one vehicle (for ``railmdo check``)."""
-    from adapters import get_backend
+    from railmdo.adapters import get_backend
 
     diff = eigenvalue_difference(
         get_backend(backend).lateral_matrices(vehicle),
@@ -139,7 +138,7 @@ def conformance_vehicles() -> dict[str, Vehicle]:
 
 
 def _lateral(backend: Backend) -> list[CheckResult]:
-    from adapters.reference import ReferenceBackend
+    from railmdo.adapters.reference import ReferenceBackend
 
     results = []
     for preset, vehicle in conformance_vehicles().items():

@@ -25,15 +25,14 @@ import time
 from pathlib import Path
 
 import numpy as np
-
-from mdo.algorithms import Optimizer
-from mdo.evaluator import ProcessPoolEvaluator, SerialEvaluator
-from mdo.formulations import Hybrid
-from mdo.runner import DesignEvaluator
-from mdo.scalarization import WeightedSum
-from mdo.store import Evaluation, EvaluationStore, design_hash
-from mdo.study import Study
-from mdo.testing import Wrapped, toy_disciplines, toy_variables
+from railmdo.mdo.algorithms import Optimizer
+from railmdo.mdo.evaluator import ProcessPoolEvaluator, SerialEvaluator
+from railmdo.mdo.formulations import Hybrid
+from railmdo.mdo.runner import DesignEvaluator
+from railmdo.mdo.scalarization import WeightedSum
+from railmdo.mdo.store import Evaluation, EvaluationStore, design_hash
+from railmdo.mdo.study import Study
+from railmdo.mdo.testing import Wrapped, toy_disciplines, toy_variables
 
 
 def median_time(fn, repeats):

@@ -19,15 +19,14 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-
-from adapters import get_backend  # noqa: E402
-from vehiclemodels.stability import (  # noqa: E402
+from railmdo.adapters import get_backend  # noqa: E402
+from railmdo.vehiclemodels.stability import (  # noqa: E402
     StabilityOptions,
     StateMatrixFactory,
     analyse,
     critical_speed,
 )
-from vehiclemodels.vehicle import load_vehicle  # noqa: E402
+from railmdo.vehiclemodels.vehicle import load_vehicle  # noqa: E402
 
 
 def main(rounds: int = 200) -> None:
@@ -36,8 +35,10 @@ def main(rounds: int = 200) -> None:
     backends = {name: get_backend(name) for name in ("exudyn", "reference")}
     matrices = {name: b.lateral_matrices(vehicle) for name, b in backends.items()}
     a = StateMatrixFactory(matrices["reference"])(60.0)
-    cases = {"floor: one 34x34 eig": lambda: np.linalg.eig(a),
-             "floor: one 34x34 eigvals": lambda: np.linalg.eigvals(a)}
+    cases = {
+        "floor: one 34x34 eig": lambda: np.linalg.eig(a),
+        "floor: one 34x34 eigvals": lambda: np.linalg.eigvals(a),
+    }
     for name, b in backends.items():
         cases[f"{name}: build + linearize"] = lambda b=b: b.lateral_matrices(vehicle)
         cases[f"{name}: analysis, tracked"] = lambda m=matrices[name]: analyse(m, full)
@@ -53,8 +54,10 @@ def main(rounds: int = 200) -> None:
             times[key].append(time.perf_counter() - t)
     med = {k: 1e3 * statistics.median(v) for k, v in times.items()}
     floor = med["floor: one 34x34 eig"]
-    print(f"grid {full.n_speeds} speeds {full.speed_min:g}-{full.speed_max:g} m/s, V_c tolerance "
-          f"{full.speed_tolerance} m/s; medians of {rounds} interleaved rounds, one core\n")
+    print(
+        f"grid {full.n_speeds} speeds {full.speed_min:g}-{full.speed_max:g} m/s, V_c tolerance "
+        f"{full.speed_tolerance} m/s; medians of {rounds} interleaved rounds, one core\n"
+    )
     print(f"{'case':<34} {'median':>10} {'/ eig':>8}")
     for key, value in med.items():
         print(f"{key:<34} {value:>7.3f} ms {value / floor:>8.1f}")
@@ -65,8 +68,10 @@ def main(rounds: int = 200) -> None:
     print(f"\nexudyn / reference, tracked total: {ex / ref:.2f}")
     for label in ("tracked", "V_c only"):
         t = med[f"exudyn: total, {label}"]
-        print(f"target <= 10 ms per design with exudyn ({label}): "
-              f"{'met' if t <= 10 else 'NOT met'} ({t:.2f} ms)")
+        print(
+            f"target <= 10 ms per design with exudyn ({label}): "
+            f"{'met' if t <= 10 else 'NOT met'} ({t:.2f} ms)"
+        )
 
 
 if __name__ == "__main__":

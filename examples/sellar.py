@@ -16,7 +16,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from mdo import IDF, AllInOne, Migration, Optimizer, Study, WeightedSum, sellar
+from railmdo.mdo import IDF, AllInOne, Migration, Optimizer, Study, WeightedSum, sellar
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,7 +1,7 @@
 """railmdo MDO core: disciplines, formulations, scalarization, algorithms, store, studies.
 
 Generic: it imports no vehicle code and no multibody engine. Names are imported lazily so
-that worker processes (which import :mod:`mdo.formulations`) stay light.
+that worker processes (which import :mod:`railmdo.mdo.formulations`) stay light.
 """
 
 from __future__ import annotations
@@ -9,29 +9,29 @@ from __future__ import annotations
 import importlib
 
 _EXPORTS = {
-    "AnalysisError": "mdo.discipline",
-    "Discipline": "mdo.discipline",
-    "FunctionDiscipline": "mdo.discipline",
-    "DesignVariable": "mdo.variables",
-    "AllInOne": "mdo.formulations",
-    "IDF": "mdo.formulations",
-    "Hybrid": "mdo.formulations",
-    "CoupledGroup": "mdo.formulations",
-    "Formulation": "mdo.formulations",
-    "MDAConvergenceError": "mdo.formulations",
-    "WeightedSum": "mdo.scalarization",
-    "Distance": "mdo.scalarization",
-    "Penalty": "mdo.scalarization",
-    "Optimizer": "mdo.algorithms",
-    "BinaryGA": "mdo.ga",
-    "Migration": "mdo.islands",
-    "EvaluationStore": "mdo.store",
-    "Evaluation": "mdo.store",
-    "BatchEvaluator": "mdo.evaluator",
-    "SerialEvaluator": "mdo.evaluator",
-    "ProcessPoolEvaluator": "mdo.evaluator",
-    "Study": "mdo.study",
-    "StudyResult": "mdo.results",
+    "AnalysisError": "railmdo.mdo.discipline",
+    "Discipline": "railmdo.mdo.discipline",
+    "FunctionDiscipline": "railmdo.mdo.discipline",
+    "DesignVariable": "railmdo.mdo.variables",
+    "AllInOne": "railmdo.mdo.formulations",
+    "IDF": "railmdo.mdo.formulations",
+    "Hybrid": "railmdo.mdo.formulations",
+    "CoupledGroup": "railmdo.mdo.formulations",
+    "Formulation": "railmdo.mdo.formulations",
+    "MDAConvergenceError": "railmdo.mdo.formulations",
+    "WeightedSum": "railmdo.mdo.scalarization",
+    "Distance": "railmdo.mdo.scalarization",
+    "Penalty": "railmdo.mdo.scalarization",
+    "Optimizer": "railmdo.mdo.algorithms",
+    "BinaryGA": "railmdo.mdo.ga",
+    "Migration": "railmdo.mdo.islands",
+    "EvaluationStore": "railmdo.mdo.store",
+    "Evaluation": "railmdo.mdo.store",
+    "BatchEvaluator": "railmdo.mdo.evaluator",
+    "SerialEvaluator": "railmdo.mdo.evaluator",
+    "ProcessPoolEvaluator": "railmdo.mdo.evaluator",
+    "Study": "railmdo.mdo.study",
+    "StudyResult": "railmdo.mdo.results",
 }
 
 __all__ = sorted([*_EXPORTS, "sellar"])
@@ -39,7 +39,7 @@ __all__ = sorted([*_EXPORTS, "sellar"])
 
 def __getattr__(name: str):
     if name == "sellar":
-        return importlib.import_module("mdo.sellar")
+        return importlib.import_module("railmdo.mdo.sellar")
     if name in _EXPORTS:
         return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'mdo' has no attribute {name!r}")
+    raise AttributeError(f"module 'railmdo.mdo' has no attribute {name!r}")

@@ -12,9 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pygmo as pg
-
-from mdo.discipline import is_int
-from mdo.ga import BinaryGA
+from railmdo.mdo.discipline import is_int
+from railmdo.mdo.ga import BinaryGA
 
 GLOBAL = ("ga", "sga", "nsga2", "moead", "cmaes", "de")
 MULTI_OBJECTIVE = ("nsga2", "moead")

@@ -3,7 +3,7 @@
 The :class:`BatchEvaluator` protocol is the extension point for other executors (a Dask one
 is planned): ``run(tasks)`` yields lists of ``(task index, TaskResult)`` as they complete, in
 any order; ``close()`` frees resources. A failure inside a design never raises: it comes back
-as a failed :class:`~mdo.formulations.TaskResult` with its reason.
+as a failed :class:`~railmdo.mdo.formulations.TaskResult` with its reason.
 
 :class:`ProcessPoolEvaluator` (spawn start method) sends the pickled formulation once to every
 worker (workers build their own engine sessions), chunks tasks, and survives worker deaths: it
@@ -25,8 +25,8 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
-from mdo.discipline import is_int
-from mdo.formulations import Formulation, TaskResult
+from railmdo.mdo.discipline import is_int
+from railmdo.mdo.formulations import Formulation, TaskResult
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-from mdo.discipline import (
+from railmdo.mdo.discipline import (
     AnalysisError,
     Discipline,
     check_outputs,
@@ -31,7 +31,7 @@ from mdo.discipline import (
     is_int,
     outputs_of,
 )
-from mdo.variables import DesignVariable, check_unique
+from railmdo.mdo.variables import DesignVariable, check_unique
 
 
 class MDAConvergenceError(AnalysisError):
@@ -245,7 +245,7 @@ class Formulation:
         """A text that changes whenever anything that can change a result changes.
 
         Per discipline: its name, class, declared inputs and outputs, ``version`` and
-        configuration (:func:`~mdo.discipline.configuration_text`); per group, the MDA
+        configuration (:func:`~railmdo.mdo.discipline.configuration_text`); per group, the MDA
         settings; the promoted couplings.
         """
         parts = [self.name]

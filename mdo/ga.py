@@ -15,8 +15,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-
-from mdo.discipline import is_int
+from railmdo.mdo.discipline import is_int
 
 
 class BinaryGA:

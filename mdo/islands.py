@@ -14,8 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pygmo as pg
-
-from mdo.discipline import is_int
+from railmdo.mdo.discipline import is_int
 
 TOPOLOGIES = ("ring", "fully_connected", "unconnected")
 

@@ -32,7 +32,7 @@ class FitnessTable:
         self.misses: dict[str, np.ndarray] = {}
 
     def hash(self, x: np.ndarray) -> str:
-        """Same value as :func:`mdo.store.design_hash` of the named design."""
+        """Same value as :func:`railmdo.mdo.store.design_hash` of the named design."""
         h = self._prefix.copy()
         h.update(np.ascontiguousarray(x, dtype="<f8").tobytes())
         return h.hexdigest()[:32]

@@ -12,9 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-
-from mdo.scalarization import Penalty, Utility
-from mdo.store import Evaluation, to_pandas, write_csv
+from railmdo.mdo.scalarization import Penalty, Utility
+from railmdo.mdo.store import Evaluation, to_pandas, write_csv
 
 
 @dataclass

@@ -1,7 +1,7 @@
 """Design-level evaluation: look-up table (memory, then store), batch tasks, record results.
 
 :class:`DesignEvaluator` turns a batch of designs (optimization vectors by name) into
-:class:`~mdo.store.Evaluation` records. A design already evaluated (in this run or, through
+:class:`~railmdo.mdo.store.Evaluation` records. A design already evaluated (in this run or, through
 the store, in an earlier run of the same model hash) is never evaluated again. Each completed
 chunk of work is written to the store at once, so an interruption loses only work in flight.
 """
@@ -11,9 +11,9 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from mdo.evaluator import BatchEvaluator, Task
-from mdo.formulations import Formulation, TaskResult
-from mdo.store import Evaluation, EvaluationStore, design_hash
+from railmdo.mdo.evaluator import BatchEvaluator, Task
+from railmdo.mdo.formulations import Formulation, TaskResult
+from railmdo.mdo.store import Evaluation, EvaluationStore, design_hash
 
 FAILURE_POLICIES = ("penalty", "raise")
 

@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-from mdo.discipline import AnalysisError, FunctionDiscipline
-from mdo.variables import DesignVariable
+from railmdo.mdo.discipline import AnalysisError, FunctionDiscipline
+from railmdo.mdo.variables import DesignVariable
 
 OPTIMUM = {"f": 3.18339, "z1": 1.9776, "z2": 0.0, "x": 0.0, "y1": 3.16, "y2": 3.75528}
 

@@ -24,20 +24,25 @@ from pathlib import Path
 from typing import TextIO
 
 import numpy as np
-
-from mdo.algorithms import Optimizer, check_runs, make_algorithm, slsqp
-from mdo.checkpoint import load_checkpoint, remove_checkpoint, save_checkpoint
-from mdo.discipline import Discipline, is_int
-from mdo.evaluator import ProcessPoolEvaluator, SerialEvaluator, make_evaluator
-from mdo.formulations import IDF, AllInOne, CoupledGroup, Formulation, Hybrid
-from mdo.islands import Migration, make_topology, migrate
-from mdo.problem import FitnessTable, StudyProblem, evolve_with_prefetch, register, unregister
-from mdo.progress import Progress
-from mdo.results import GenerationRecord, StudyResult
-from mdo.runner import FAILURE_POLICIES, DesignEvaluator
-from mdo.scalarization import Penalty, Utility, WeightedSum, check_nominal
-from mdo.store import Evaluation, EvaluationStore, model_hash
-from mdo.variables import DesignVariable, check_unique
+from railmdo.mdo.algorithms import Optimizer, check_runs, make_algorithm, slsqp
+from railmdo.mdo.checkpoint import load_checkpoint, remove_checkpoint, save_checkpoint
+from railmdo.mdo.discipline import Discipline, is_int
+from railmdo.mdo.evaluator import ProcessPoolEvaluator, SerialEvaluator, make_evaluator
+from railmdo.mdo.formulations import IDF, AllInOne, CoupledGroup, Formulation, Hybrid
+from railmdo.mdo.islands import Migration, make_topology, migrate
+from railmdo.mdo.problem import (
+    FitnessTable,
+    StudyProblem,
+    evolve_with_prefetch,
+    register,
+    unregister,
+)
+from railmdo.mdo.progress import Progress
+from railmdo.mdo.results import GenerationRecord, StudyResult
+from railmdo.mdo.runner import FAILURE_POLICIES, DesignEvaluator
+from railmdo.mdo.scalarization import Penalty, Utility, WeightedSum, check_nominal
+from railmdo.mdo.store import Evaluation, EvaluationStore, model_hash
+from railmdo.mdo.variables import DesignVariable, check_unique
 
 
 @dataclass
@@ -402,7 +407,7 @@ class _Run:
                 if s.include_nominal and i == 0:
                     xs[0] = self.x0
                 if opt.name == "ga":
-                    from mdo.ga import BinaryGA
+                    from railmdo.mdo.ga import BinaryGA
 
                     xs = algos[i].extract(BinaryGA).snap(xs, self.lb, self.ub)
                 xs_per_island.append(xs)

@@ -15,8 +15,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from mdo.discipline import AnalysisError, Discipline, FunctionDiscipline, configuration_text
-from mdo.variables import DesignVariable
+from railmdo.mdo.discipline import AnalysisError, Discipline, FunctionDiscipline, configuration_text
+from railmdo.mdo.variables import DesignVariable
 
 
 def busy_wait(seconds: float) -> None:

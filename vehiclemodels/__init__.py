@@ -1,10 +1,21 @@
 """What a rail vehicle is and how it is judged: data, design variables, contact laws, the
-backend port and the analyses. Imports no engine (engines live in :mod:`adapters`)."""
+backend port and the analyses. Imports no engine (engines live in :mod:`railmdo.adapters`)."""
 
-from vehiclemodels.design import DesignSpace, DesignVariable
-from vehiclemodels.port import Backend, BackendBase, Capability, CapabilityError, LateralMatrices
-from vehiclemodels.stability import StabilityOptions, StabilityResult, analyse, critical_speed
-from vehiclemodels.vehicle import PRESETS, Vehicle, VehicleError, load_vehicle
+from railmdo.vehiclemodels.design import DesignSpace, DesignVariable
+from railmdo.vehiclemodels.port import (
+    Backend,
+    BackendBase,
+    Capability,
+    CapabilityError,
+    LateralMatrices,
+)
+from railmdo.vehiclemodels.stability import (
+    StabilityOptions,
+    StabilityResult,
+    analyse,
+    critical_speed,
+)
+from railmdo.vehiclemodels.vehicle import PRESETS, Vehicle, VehicleError, load_vehicle
 
 __all__ = [
     "PRESETS",

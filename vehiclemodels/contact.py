@@ -14,10 +14,9 @@ from importlib import resources
 
 import numpy as np
 import tomllib
+from railmdo.vehiclemodels.vehicle import GRAVITY, Vehicle, VehicleError
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
-
-from vehiclemodels.vehicle import GRAVITY, Vehicle, VehicleError
 
 KALKER_POISSON = 0.25  # the only Poisson ratio the shipped Kalker table is valid for
 
@@ -67,7 +66,7 @@ def kalker_table() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     ``side`` is 0 for rows with g = a/b (a <= b) and 1 for rows with g = b/a (a > b).
     """
-    text = resources.files("vehiclemodels").joinpath("data", "kalker.toml").read_text()
+    text = resources.files("railmdo.vehiclemodels").joinpath("data", "kalker.toml").read_text()
     rows = tomllib.loads(text)["rows"]
     side = np.array([0 if r[0] == "a/b" else 1 for r in rows])
     g = np.array([r[1] for r in rows], float)

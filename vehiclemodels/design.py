@@ -15,8 +15,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-
-from vehiclemodels.vehicle import Vehicle, VehicleError, vehicle_from_dict, vehicle_to_dict
+from railmdo.vehiclemodels.vehicle import Vehicle, VehicleError, vehicle_from_dict, vehicle_to_dict
 
 
 @dataclass(frozen=True)

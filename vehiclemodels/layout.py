@@ -11,9 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from vehiclemodels.contact import CreepCoefficients, creep_coefficients, static_wheel_loads
-from vehiclemodels.vehicle import RigidBody, SpringDamper, Vehicle
+from railmdo.vehiclemodels.contact import CreepCoefficients, creep_coefficients, static_wheel_loads
+from railmdo.vehiclemodels.vehicle import RigidBody, SpringDamper, Vehicle
 
 BODY_NAMES = ("carbody", "bogie1", "bogie2", "wheelset1", "wheelset2", "wheelset3", "wheelset4")
 CARBODY, BOGIES, WHEELSETS = 0, (1, 2), (3, 4, 5, 6)

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from vehiclemodels.stability import StabilityResult
+    from railmdo.vehiclemodels.stability import StabilityResult
 
 
 def _figure(**kwargs):

@@ -1,9 +1,9 @@
 """The backend port: what the vehicle models ask of a multibody engine.
 
 A backend is any object with a ``name``, a set of ``capabilities`` and the methods those
-capabilities name. The models in :mod:`vehiclemodels` call only this protocol; engines live in
-:mod:`adapters`. A backend builds a fresh engine session per call (or per worker process) and
-never shares one across processes.
+capabilities name. The models in :mod:`railmdo.vehiclemodels` call only this protocol;
+engines live in :mod:`railmdo.adapters`. A backend builds a fresh engine session per call (or
+per worker process) and never shares one across processes.
 """
 
 from __future__ import annotations
@@ -13,8 +13,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
-
-from vehiclemodels.vehicle import Vehicle
+from railmdo.vehiclemodels.vehicle import Vehicle
 
 
 class Capability(str, enum.Enum):

@@ -22,11 +22,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from railmdo.vehiclemodels.layout import LATERAL_COORDINATES
+from railmdo.vehiclemodels.port import Backend, Capability, LateralMatrices, require
+from railmdo.vehiclemodels.vehicle import Vehicle
 from scipy.optimize import brentq, linear_sum_assignment, minimize_scalar
-
-from vehiclemodels.layout import LATERAL_COORDINATES
-from vehiclemodels.port import Backend, Capability, LateralMatrices, require
-from vehiclemodels.vehicle import Vehicle
 
 KMH_PER_MS = 3.6
 
@@ -415,7 +414,7 @@ class StabilityResult:
 
         Only oscillating branches are drawn (positive imaginary part at some speed).
         """
-        from vehiclemodels.plots import stability_figure
+        from railmdo.vehiclemodels.plots import stability_figure
 
         return stability_figure(self, path)
 
@@ -525,15 +524,15 @@ def critical_speed(
     Parameters
     ----------
     vehicle
-        The vehicle (see :func:`vehiclemodels.vehicle.load_vehicle`).
+        The vehicle (see :func:`railmdo.vehiclemodels.vehicle.load_vehicle`).
     backend
-        A backend object, e.g. ``adapters.get_backend("exudyn")``.
+        A backend object, e.g. ``railmdo.adapters.get_backend("exudyn")``.
     options
         Speed range (m/s), grid and tolerances.
     """
     if not isinstance(backend, Backend):
         raise TypeError(
-            f"backend: expected a Backend object such as adapters.get_backend('exudyn') "
+            f"backend: expected a Backend object such as railmdo.adapters.get_backend('exudyn') "
             f"(got {backend!r})"
         )
     require(backend, Capability.LATERAL)

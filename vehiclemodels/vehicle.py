@@ -462,7 +462,7 @@ def _resolve(data: dict[str, Any], origin: str, depth: int = 0) -> dict[str, Any
 
 
 def _preset_dict(name: str) -> dict[str, Any]:
-    text = resources.files("vehiclemodels").joinpath("data", f"{name}.toml").read_text()
+    text = resources.files("railmdo.vehiclemodels").joinpath("data", f"{name}.toml").read_text()
     return _read_toml(text, name)
 
 

@@ -2,12 +2,11 @@
 
 import numpy as np
 import pytest
+from railmdo.adapters import available_backends, get_backend
+from railmdo.adapters.testing import EIGENVALUE_TOLERANCE, assert_conforms, eigenvalue_difference
+from railmdo.vehiclemodels.stability import critical_speed
+from railmdo.vehiclemodels.vehicle import PRESETS, load_vehicle
 from scipy.optimize import linear_sum_assignment
-
-from adapters import available_backends, get_backend
-from adapters.testing import EIGENVALUE_TOLERANCE, assert_conforms, eigenvalue_difference
-from vehiclemodels.stability import critical_speed
-from vehiclemodels.vehicle import PRESETS, load_vehicle
 
 
 @pytest.mark.parametrize("name", available_backends())

@@ -9,10 +9,9 @@ damping entry I_y V / r0; with roll = sigma y this must equal the backends' entr
 import exudyn as exu
 import pytest
 from exudyn.itemInterface import NodeRigidBodyRxyz, ObjectRigidBody
-
-from adapters import get_backend
-from vehiclemodels.layout import build_layout, lateral_labels
-from vehiclemodels.vehicle import load_vehicle
+from railmdo.adapters import get_backend
+from railmdo.vehiclemodels.layout import build_layout, lateral_labels
+from railmdo.vehiclemodels.vehicle import load_vehicle
 
 
 def spinning_body_yaw_roll_damping(mass, inertia, spin):

@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from adapters.exudyn_backend import ExudynBackend
-from adapters.pinocchio_check import (
+from railmdo.adapters.exudyn_backend import ExudynBackend
+from railmdo.adapters.pinocchio_check import (
     TOLERANCE,
     check_configuration,
     expected_center_of_mass,
@@ -18,8 +17,8 @@ from adapters.pinocchio_check import (
     relative_difference,
     rotation_xyz,
 )
-from vehiclemodels.layout import build_layout
-from vehiclemodels.vehicle import PRESETS, load_vehicle
+from railmdo.vehiclemodels.layout import build_layout
+from railmdo.vehiclemodels.vehicle import PRESETS, load_vehicle
 
 
 @pytest.fixture(scope="module", params=PRESETS)

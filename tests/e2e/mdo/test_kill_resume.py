@@ -17,19 +17,19 @@ import sys
 import textwrap
 import time
 
-from mdo.checkpoint import load_checkpoint
+from railmdo.mdo.checkpoint import load_checkpoint
 
 GENERATIONS = 8
 
 DRIVER = textwrap.dedent(
     f"""
     import dataclasses, json, sys
-    from mdo.algorithms import Optimizer
-    from mdo.formulations import Hybrid
-    from mdo.islands import Migration
-    from mdo.scalarization import WeightedSum
-    from mdo.study import Study
-    from mdo.testing import Wrapped, toy_disciplines, toy_variables
+    from railmdo.mdo.algorithms import Optimizer
+    from railmdo.mdo.formulations import Hybrid
+    from railmdo.mdo.islands import Migration
+    from railmdo.mdo.scalarization import WeightedSum
+    from railmdo.mdo.study import Study
+    from railmdo.mdo.testing import Wrapped, toy_disciplines, toy_variables
 
     def main(store, mode, out, log, barrier, calls):
         t1, t2 = toy_disciplines()

@@ -4,9 +4,8 @@ import sys
 import textwrap
 
 import pytest
-
-from adapters import ENTRY_POINT_GROUP, UnknownBackendError, available_backends, get_backend
-from vehiclemodels.port import Capability, CapabilityError
+from railmdo.adapters import ENTRY_POINT_GROUP, UnknownBackendError, available_backends, get_backend
+from railmdo.vehiclemodels.port import Capability, CapabilityError
 
 
 def test_builtin_backends_are_found():
@@ -23,7 +22,7 @@ def test_third_party_backend_through_entry_point(tmp_path, monkeypatch):
     """A package installed elsewhere registers a backend in the entry-point group."""
     (tmp_path / "acme_backend.py").write_text(
         textwrap.dedent("""
-        from vehiclemodels.port import BackendBase, Capability
+        from railmdo.vehiclemodels.port import BackendBase, Capability
         class AcmeBackend(BackendBase):
             name = "acme"
             capabilities = frozenset({Capability.MASS_MATRIX})
@@ -39,7 +38,7 @@ def test_third_party_backend_through_entry_point(tmp_path, monkeypatch):
     assert "acme" in available_backends()
     backend = get_backend("acme")
     assert backend.capabilities == frozenset({Capability.MASS_MATRIX})
-    from vehiclemodels.vehicle import load_vehicle
+    from railmdo.vehiclemodels.vehicle import load_vehicle
 
     with pytest.raises(CapabilityError, match="'acme' cannot compute 'lateral'"):
         backend.lateral_matrices(load_vehicle("manchester"))

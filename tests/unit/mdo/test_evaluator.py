@@ -2,14 +2,13 @@ import math
 
 import numpy as np
 import pytest
-
-from mdo import sellar
-from mdo.discipline import FunctionDiscipline
-from mdo.evaluator import DIED, ProcessPoolEvaluator, SerialEvaluator, Task
-from mdo.formulations import AllInOne, Hybrid
-from mdo.runner import DesignEvaluator, DesignFailedError
-from mdo.store import EvaluationStore
-from mdo.testing import Wrapped, toy_disciplines
+from railmdo.mdo import sellar
+from railmdo.mdo.discipline import FunctionDiscipline
+from railmdo.mdo.evaluator import DIED, ProcessPoolEvaluator, SerialEvaluator, Task
+from railmdo.mdo.formulations import AllInOne, Hybrid
+from railmdo.mdo.runner import DesignEvaluator, DesignFailedError
+from railmdo.mdo.store import EvaluationStore
+from railmdo.mdo.testing import Wrapped, toy_disciplines
 
 
 def faulty_formulation():

@@ -3,11 +3,10 @@ import pickle
 from dataclasses import dataclass
 
 import pytest
-
-from mdo import sellar
-from mdo.discipline import AnalysisError, FunctionDiscipline
-from mdo.formulations import IDF, AllInOne, CoupledGroup, Hybrid, MDAConvergenceError
-from mdo.testing import Wrapped, toy_disciplines
+from railmdo.mdo import sellar
+from railmdo.mdo.discipline import AnalysisError, FunctionDiscipline
+from railmdo.mdo.formulations import IDF, AllInOne, CoupledGroup, Hybrid, MDAConvergenceError
+from railmdo.mdo.testing import Wrapped, toy_disciplines
 
 X = {"z1": 1.9776, "z2": 0.0, "x": 0.0}
 

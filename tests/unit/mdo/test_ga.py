@@ -1,8 +1,7 @@
 import numpy as np
 import pygmo as pg
 import pytest
-
-from mdo.ga import BinaryGA
+from railmdo.mdo.ga import BinaryGA
 
 
 class Counting:

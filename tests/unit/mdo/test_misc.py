@@ -5,15 +5,14 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from mdo import checkpoint as checkpoint_module
-from mdo import sellar
-from mdo.algorithms import Optimizer
-from mdo.checkpoint import load_checkpoint, save_checkpoint
-from mdo.formulations import AllInOne
-from mdo.progress import Progress
-from mdo.scalarization import WeightedSum
-from mdo.study import Study
+from railmdo.mdo import checkpoint as checkpoint_module
+from railmdo.mdo import sellar
+from railmdo.mdo.algorithms import Optimizer
+from railmdo.mdo.checkpoint import load_checkpoint, save_checkpoint
+from railmdo.mdo.formulations import AllInOne
+from railmdo.mdo.progress import Progress
+from railmdo.mdo.scalarization import WeightedSum
+from railmdo.mdo.study import Study
 
 MDO = Path(__file__).resolve().parents[3] / "mdo"
 
@@ -22,12 +21,15 @@ def test_core_imports_no_vehicle_code_and_no_engine():
     for path in MDO.glob("*.py"):
         text = path.read_text()
         assert not re.search(
-            r"^\s*(from|import)\s+(vehiclemodels|adapters|exudyn|pinocchio|pin)\b", text, re.M
+            r"^\s*(from|import)\s+(railmdo\.)?(vehiclemodels|adapters|exudyn|pinocchio|pin)\b",
+            text,
+            re.M,
         ), path.name
     code = (
-        "import sys, mdo.study, mdo.results, mdo.sellar, mdo.evaluator;"
-        "bad = [m for m in ('exudyn', 'pinocchio', 'vehiclemodels', 'adapters', 'matplotlib')"
-        " if m in sys.modules]; print(bad)"
+        "import sys, railmdo.mdo.study, railmdo.mdo.results, railmdo.mdo.sellar,"
+        " railmdo.mdo.evaluator;"
+        "bad = [m for m in ('exudyn', 'pinocchio', 'railmdo.vehiclemodels', 'railmdo.adapters',"
+        " 'matplotlib') if m in sys.modules]; print(bad)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
@@ -104,8 +106,7 @@ def test_configuration_text_sees_array_contents_and_survives_cycles():
     import dataclasses
 
     import numpy as np
-
-    from mdo.discipline import configuration_text
+    from railmdo.mdo.discipline import configuration_text
 
     @dataclasses.dataclass
     class Holder:

@@ -1,8 +1,7 @@
 import math
 
 import pytest
-
-from mdo.scalarization import Distance, Penalty, WeightedSum
+from railmdo.mdo.scalarization import Distance, Penalty, WeightedSum
 
 NOMINAL = {"cp": 2.0, "ar": 0.5, "vc": 100.0}
 

@@ -2,8 +2,7 @@ import csv
 import sqlite3
 
 import pytest
-
-from mdo.store import Evaluation, EvaluationStore, design_hash, write_csv
+from railmdo.mdo.store import Evaluation, EvaluationStore, design_hash, write_csv
 
 
 def ev(a, ok=True):

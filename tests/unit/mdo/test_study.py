@@ -6,17 +6,16 @@ import sys
 import textwrap
 
 import pytest
-
-from mdo import sellar
-from mdo import study as study_module
-from mdo.algorithms import Optimizer
-from mdo.formulations import IDF, AllInOne, Hybrid
-from mdo.islands import Migration
-from mdo.scalarization import WeightedSum
-from mdo.store import EvaluationStore
-from mdo.study import Study
-from mdo.testing import Wrapped, toy_disciplines, toy_variables
-from mdo.variables import DesignVariable
+from railmdo.mdo import sellar
+from railmdo.mdo import study as study_module
+from railmdo.mdo.algorithms import Optimizer
+from railmdo.mdo.formulations import IDF, AllInOne, Hybrid
+from railmdo.mdo.islands import Migration
+from railmdo.mdo.scalarization import WeightedSum
+from railmdo.mdo.store import EvaluationStore
+from railmdo.mdo.study import Study
+from railmdo.mdo.testing import Wrapped, toy_disciplines, toy_variables
+from railmdo.mdo.variables import DesignVariable
 
 
 def sellar_study(tmp_path=None, **kw):
@@ -277,12 +276,12 @@ def test_idf_nominal_that_kills_its_worker_does_not_kill_the_study(tmp_path):
     script.write_text(
         textwrap.dedent(
             """
-            from mdo import sellar
-            from mdo.algorithms import Optimizer
-            from mdo.formulations import IDF
-            from mdo.scalarization import WeightedSum
-            from mdo.study import Study
-            from mdo.testing import Wrapped
+            from railmdo.mdo import sellar
+            from railmdo.mdo.algorithms import Optimizer
+            from railmdo.mdo.formulations import IDF
+            from railmdo.mdo.scalarization import WeightedSum
+            from railmdo.mdo.study import Study
+            from railmdo.mdo.testing import Wrapped
 
             if __name__ == "__main__":
                 d1, d2, o = sellar.disciplines()

@@ -2,9 +2,8 @@
 
 import numpy as np
 import pytest
-
-from vehiclemodels.design import NAMES, DesignSpace
-from vehiclemodels.vehicle import VehicleError, load_vehicle
+from railmdo.vehiclemodels.design import NAMES, DesignSpace
+from railmdo.vehiclemodels.vehicle import VehicleError, load_vehicle
 
 
 @pytest.fixture(scope="module")

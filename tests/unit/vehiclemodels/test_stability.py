@@ -4,10 +4,9 @@ import json
 
 import numpy as np
 import pytest
-
-from adapters import get_backend
-from vehiclemodels.port import LateralMatrices
-from vehiclemodels.stability import (
+from railmdo.adapters import get_backend
+from railmdo.vehiclemodels.port import LateralMatrices
+from railmdo.vehiclemodels.stability import (
     StabilityInputError,
     StabilityOptions,
     StateMatrixFactory,
@@ -15,7 +14,7 @@ from vehiclemodels.stability import (
     critical_speed,
     track_modes,
 )
-from vehiclemodels.vehicle import load_vehicle
+from railmdo.vehiclemodels.vehicle import load_vehicle
 
 
 @pytest.fixture(scope="module")

@@ -4,8 +4,7 @@ import math
 import pickle
 
 import pytest
-
-from vehiclemodels.vehicle import PRESETS, VehicleError, load_vehicle
+from railmdo.vehiclemodels.vehicle import PRESETS, VehicleError, load_vehicle
 
 
 @pytest.mark.parametrize("name", PRESETS)
@@ -70,8 +69,7 @@ def test_missing_field_is_named(tmp_path):
     text = load_vehicle.__globals__["_preset_dict"]("manchester")
     del text["carbody"]["Izz"]
     import tomllib  # noqa: F401  (the loader's format)
-
-    from vehiclemodels.vehicle import vehicle_from_dict
+    from railmdo.vehiclemodels.vehicle import vehicle_from_dict
 
     with pytest.raises(VehicleError, match="carbody.Izz: missing field"):
         vehicle_from_dict(text)
@@ -83,7 +81,7 @@ def test_unknown_preset_and_missing_file():
 
 
 def test_poisson_other_than_table_needs_explicit_coefficients():
-    from vehiclemodels.contact import creep_coefficients
+    from railmdo.vehiclemodels.contact import creep_coefficients
 
     v = load_vehicle("manchester").replace(**{"wheel_rail.poisson": 0.3})
     with pytest.raises(VehicleError, match="wheel_rail.poisson"):

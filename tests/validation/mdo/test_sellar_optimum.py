@@ -1,13 +1,12 @@
 """Sellar: All-in-One and IDF with SQP reach the published optimum f = 3.18339."""
 
 import pytest
-
-from mdo import sellar
-from mdo.algorithms import Optimizer
-from mdo.discipline import FunctionDiscipline
-from mdo.formulations import IDF, AllInOne
-from mdo.scalarization import WeightedSum
-from mdo.study import Study
+from railmdo.mdo import sellar
+from railmdo.mdo.algorithms import Optimizer
+from railmdo.mdo.discipline import FunctionDiscipline
+from railmdo.mdo.formulations import IDF, AllInOne
+from railmdo.mdo.scalarization import WeightedSum
+from railmdo.mdo.study import Study
 
 
 def solve(formulation, workers=1):

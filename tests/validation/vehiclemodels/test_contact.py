@@ -4,15 +4,14 @@ import math
 
 import numpy as np
 import pytest
-
-from vehiclemodels.contact import (
+from railmdo.vehiclemodels.contact import (
     CreepCoefficients,
     creep_coefficients,
     hertz_mn,
     kalker_coefficients,
     saturation_factor,
 )
-from vehiclemodels.vehicle import load_vehicle
+from railmdo.vehiclemodels.vehicle import load_vehicle
 
 
 @pytest.mark.parametrize(

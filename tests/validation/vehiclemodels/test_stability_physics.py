@@ -4,10 +4,9 @@ import math
 
 import numpy as np
 import pytest
-
-from adapters import get_backend
-from vehiclemodels.stability import StabilityOptions, StateMatrixFactory, critical_speed
-from vehiclemodels.vehicle import load_vehicle
+from railmdo.adapters import get_backend
+from railmdo.vehiclemodels.stability import StabilityOptions, StateMatrixFactory, critical_speed
+from railmdo.vehiclemodels.vehicle import load_vehicle
 
 ZERO_SUSPENSION = {
     f"{s}.{k}": 0.0 for s in ("primary", "secondary") for k in ("kx", "ky", "kz", "cx", "cy", "cz")
@@ -89,8 +88,8 @@ def test_stiffer_primary_yaw_raises_critical_speed_from_a_soft_bogie(backend):
 
 
 def test_static_wheel_loads_sum_to_weight():
-    from vehiclemodels.contact import static_wheel_loads
-    from vehiclemodels.vehicle import GRAVITY
+    from railmdo.vehiclemodels.contact import static_wheel_loads
+    from railmdo.vehiclemodels.vehicle import GRAVITY
 
     for preset in ("manchester", "he_mcphee_2005"):
         v = load_vehicle(preset)

@@ -7,7 +7,15 @@ import sys
 
 def test_check_reports_both_cross_checks(tmp_path):
     out = subprocess.run(
-        [sys.executable, "-m", "mdo.rail.cli", "check", "--json", "--vehicle", "manchester"],
+        [
+            sys.executable,
+            "-m",
+            "railmdo.mdo.rail.cli",
+            "check",
+            "--json",
+            "--vehicle",
+            "manchester",
+        ],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -23,7 +31,7 @@ def test_check_reports_both_cross_checks(tmp_path):
 
 def test_inertia_text_report(tmp_path):
     out = subprocess.run(
-        [sys.executable, "-m", "mdo.rail.cli", "inertia"],
+        [sys.executable, "-m", "railmdo.mdo.rail.cli", "inertia"],
         cwd=tmp_path,
         capture_output=True,
         text=True,

@@ -11,7 +11,7 @@ import pytest
 
 def railmdo(*args, cwd):
     return subprocess.run(
-        [sys.executable, "-m", "mdo.rail.cli", *args],
+        [sys.executable, "-m", "railmdo.mdo.rail.cli", *args],
         cwd=cwd,
         capture_output=True,
         text=True,
