@@ -11,7 +11,8 @@ worker process does before it imports :mod:`railmdo.mdo`) costs nothing and load
 
 Sub-packages: :mod:`railmdo.vehiclemodels` (vehicles, the backend port, the analyses),
 :mod:`railmdo.adapters` (engines, the registry, the conformance suite) and :mod:`railmdo.mdo`
-(the generic MDO toolkit; :mod:`railmdo.mdo.rail` binds the rail study and the CLI).
+(the generic MDO toolkit; :mod:`railmdo.mdo.rail` binds the rail study and the CLI);
+:mod:`railmdo.validation` runs the validation catalogue (``railmdo.validation.run()``).
 """
 
 from __future__ import annotations
@@ -46,12 +47,17 @@ _EXPORTS = {
     "WeightedSum": "railmdo.mdo.scalarization",
 }
 
-__all__ = sorted([*_EXPORTS, "__version__"])
+#: Sub-modules of the facade itself, imported on first access (``railmdo.validation.run``).
+_SUBMODULES = ("validation",)
+
+__all__ = sorted([*_EXPORTS, *_SUBMODULES, "__version__"])
 
 
 def __getattr__(name: str):
     if name in _EXPORTS:
         return getattr(importlib.import_module(_EXPORTS[name]), name)
+    if name in _SUBMODULES:
+        return importlib.import_module(f"railmdo.{name}")
     raise AttributeError(f"module 'railmdo' has no attribute {name!r}")
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 from railmdo.adapters import available_backends, get_backend
-from railmdo.adapters.testing import EIGENVALUE_TOLERANCE, assert_conforms, eigenvalue_difference
+from railmdo.adapters.testing import assert_conforms
 from railmdo.vehiclemodels.stability import critical_speed
 from railmdo.vehiclemodels.vehicle import PRESETS, load_vehicle
 from scipy.optimize import linear_sum_assignment
@@ -14,15 +14,8 @@ def test_backend_passes_conformance_suite(name):
     assert_conforms(get_backend(name))
 
 
-@pytest.mark.parametrize("preset", PRESETS)
-def test_exudyn_and_reference_eigenvalues_agree(preset):
-    v = load_vehicle(preset)
-    ex, ref = (
-        get_backend("exudyn").lateral_matrices(v),
-        get_backend("reference").lateral_matrices(v),
-    )
-    speeds = (15.0, 50.0, 83.0, 140.0)
-    assert eigenvalue_difference(ex, ref, speeds) <= EIGENVALUE_TOLERANCE
+# Eigenvalue agreement of the two backends is the catalogue case
+# stability.eigenvalues_vs_other_route.* (tests/validation/vehiclemodels).
 
 
 @pytest.mark.parametrize("preset", PRESETS)

@@ -1,34 +1,14 @@
-"""Sellar: All-in-One and IDF with SQP reach the published optimum f = 3.18339."""
+"""Sellar: All-in-One and IDF with SQP reach the published optimum (the catalogue's mdo
+family), with honest counts and IDF consistency."""
 
 import pytest
-from railmdo.mdo import sellar
-from railmdo.mdo.algorithms import Optimizer
 from railmdo.mdo.discipline import FunctionDiscipline
-from railmdo.mdo.formulations import IDF, AllInOne
-from railmdo.mdo.scalarization import WeightedSum
-from railmdo.mdo.study import Study
+from railmdo.mdo.rail.validation.mdo import solve_sellar
 
 
-def solve(formulation, workers=1):
-    return Study(
-        sellar.disciplines(),
-        sellar.design_variables(),
-        formulation,
-        WeightedSum({"f": 1.0}),
-        Optimizer("sqp"),
-        workers=workers,
-        progress=None,
-    ).run()
-
-
-def check_optimum(r):
-    o, d = r.best.outputs, r.best.design
-    assert r.feasible(r.best)
-    assert o["f"] == pytest.approx(sellar.OPTIMUM["f"], abs=1e-4)
-    assert d["z1"] == pytest.approx(sellar.OPTIMUM["z1"], abs=1e-4)
-    assert d["z2"] == pytest.approx(sellar.OPTIMUM["z2"], abs=1e-4)
-    assert d["x"] == pytest.approx(sellar.OPTIMUM["x"], abs=1e-4)
-    assert o["y1"] == pytest.approx(sellar.OPTIMUM["y1"], abs=1e-4)
+@pytest.mark.catalogue("mdo")
+def test_mdo_case(case, backend, check_case):
+    check_case(case, backend)
 
 
 def counted(monkeypatch, formulation):
@@ -41,16 +21,14 @@ def counted(monkeypatch, formulation):
         return evaluate(self, inputs)
 
     monkeypatch.setattr(FunctionDiscipline, "evaluate", counting)
-    result = solve(formulation)
+    result = solve_sellar(formulation)
     monkeypatch.setattr(FunctionDiscipline, "evaluate", evaluate)
     return result, calls[0]
 
 
-def test_all_in_one_and_idf_reach_the_sellar_optimum(capsys, monkeypatch):
-    aio, aio_calls = counted(monkeypatch, AllInOne())
-    idf, idf_calls = counted(monkeypatch, IDF(sellar.coupling_variables()))
-    check_optimum(aio)
-    check_optimum(idf)
+def test_counts_are_honest_and_idf_is_consistent(capsys, monkeypatch):
+    aio, aio_calls = counted(monkeypatch, "all_in_one")
+    idf, idf_calls = counted(monkeypatch, "idf")
     # IDF: the couplings are optimization variables and consistent at the optimum
     assert idf.best.design["y1"] == pytest.approx(idf.best.outputs["y1"], abs=1e-6)
     assert abs(idf.best.outputs["consistency:y2"]) < 1e-6
@@ -70,8 +48,8 @@ def test_all_in_one_and_idf_reach_the_sellar_optimum(capsys, monkeypatch):
 
 
 def test_idf_gradient_batches_run_in_parallel_with_the_same_answer():
-    serial = solve(IDF(sellar.coupling_variables()))
-    parallel = solve(IDF(sellar.coupling_variables()), workers=2)
+    serial = solve_sellar("idf")
+    parallel = solve_sellar("idf", workers=2)
     assert parallel.best.design == serial.best.design
     assert [e.design_hash for e in parallel.evaluations] == [
         e.design_hash for e in serial.evaluations

@@ -1,0 +1,58 @@
+"""``railmdo validate``: the validation catalogue on one backend, as a table and a report."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from railmdo.mdo.rail.cli.common import CliError, add_backend_option
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    va = sub.add_parser(
+        "validate",
+        help="run the validation cases (analytic and published results) on a backend",
+        description="Run every validation case the backend's capabilities allow and print "
+        "case, source, quantity, expected, got, tolerance, result and time. Exits 1 if a case "
+        "fails. Cases needing a capability the backend lacks are skipped with the reason.",
+    )
+    add_backend_option(va)
+    va.add_argument(
+        "--only",
+        default=None,
+        metavar="FAMILIES",
+        help="comma-separated families: stability, contact, ride, curving, mdo (default: all)",
+    )
+    va.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="also write DIR/validation.md and one PNG figure per family (DIR is created)",
+    )
+    va.add_argument("--json", action="store_true", help="print a machine-readable result")
+    va.add_argument("--all", action="store_true", help="include the cases flagged slow")
+    va.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from railmdo.mdo.rail.validation import ValidationInputError, run
+
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise CliError(f"--out {args.out}: exists and is not a folder")
+    try:
+        result = run(backend=args.backend, only=args.only, include_slow=args.all)
+    except ValidationInputError as exc:
+        raise CliError(f"--{exc}") from exc  # the message starts with the option's name
+    report = None if args.out is None else result.write_report(args.out)
+    if args.json:
+        out = result.to_json_dict()
+        out["report"] = None if report is None else str(report)
+        import json
+
+        print(json.dumps(out, indent=2))
+    else:
+        print(result.summary())
+        if report is not None:
+            print(f"report: {report}")
+    return 0 if result.ok else 1

@@ -1,0 +1,278 @@
+"""Contact family: the wheel-rail contact laws against published tables and identities
+(Hertz, Kalker, load scaling, saturation) and the static wheel loads. Backend-independent."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from railmdo.mdo.rail.validation.catalogue import Case, Family, Measurement, Near
+from railmdo.vehiclemodels.vehicle import GRAVITY, load_vehicle
+
+VALIDATION_MD = "VALIDATION.md (contact rows)"
+
+
+def hertz_coefficients(backend: Any, theta_deg: float) -> tuple[float, float]:
+    """Hertz m, n at the auxiliary angle theta (degrees)."""
+    from railmdo.vehiclemodels.contact import hertz_mn
+
+    return hertz_mn(math.radians(theta_deg))
+
+
+def kalker_node(backend: Any, a: float, b: float) -> tuple[float, float, float]:
+    """Kalker C11, C22, C23 for semi-axes a (rolling direction) and b, as interpolated."""
+    from railmdo.vehiclemodels.contact import kalker_coefficients
+
+    return tuple(float(c) for c in kalker_coefficients(a, b)[:3])
+
+
+def load_scaling_formula(backend: Any, preset: str) -> tuple[float, float, float]:
+    """f11, f22, f23 ratios when ``CreepCoefficients.at_load`` doubles the wheel load."""
+    from railmdo.vehiclemodels.contact import creep_coefficients
+
+    c = creep_coefficients(load_vehicle(preset))
+    c2 = c.at_load(2 * c.normal_load)
+    return c2.f11 / c.f11, c2.f22 / c.f22, c2.f23 / c.f23
+
+
+def load_scaling_hertz(backend: Any, preset: str) -> tuple[float, float, float]:
+    """f11, f22, f23 ratios recomputed through Hertz and Kalker for a vehicle of twice every
+    mass (twice every static wheel load, the same contact geometry)."""
+    from railmdo.vehiclemodels.contact import creep_coefficients
+
+    v = load_vehicle(preset)
+    heavy = v.replace(
+        **{
+            "carbody.mass": 2 * v.carbody.mass,
+            "bogie_frame.mass": 2 * v.bogie_frame.mass,
+            "wheelset.mass": 2 * v.wheelset.mass,
+        }
+    )
+    c, h = creep_coefficients(v), creep_coefficients(heavy)
+    if not math.isclose(h.normal_load, 2 * c.normal_load, rel_tol=1e-12):
+        raise ValueError(f"wheel load ratio {h.normal_load / c.normal_load} is not 2")
+    return h.f11 / c.f11, h.f22 / c.f22, h.f23 / c.f23
+
+
+def saturated_force(backend: Any, beta: float) -> Measurement:
+    """|F_sat| / (mu N) = beta s(beta) of the Shen-Hedrick-Elkins law."""
+    from railmdo.vehiclemodels.contact import saturation_factor
+
+    return Measurement(float(beta * saturation_factor(beta)), {"beta": beta})
+
+
+def saturation_jump(backend: Any, beta: float) -> float:
+    """|F/(mu N)| just above minus just below ``beta`` (1e-9 either side)."""
+    from railmdo.vehiclemodels.contact import saturation_factor
+
+    x = np.array([beta - 1e-9, beta + 1e-9])
+    s = saturation_factor(x) * x
+    return float(abs(s[1] - s[0]))
+
+
+def wheel_loads_sum_ratio(backend: Any, preset: str) -> float:
+    """Sum of the eight static wheel loads over the vehicle weight M g (-)."""
+    from railmdo.vehiclemodels.contact import static_wheel_loads
+
+    v = load_vehicle(preset)
+    return float(static_wheel_loads(v).sum() / (v.total_mass * GRAVITY))
+
+
+def wheel_loads(backend: Any, preset: str) -> np.ndarray:
+    """The eight static wheel loads (N)."""
+    from railmdo.vehiclemodels.contact import static_wheel_loads
+
+    return static_wheel_loads(load_vehicle(preset)).ravel()
+
+
+def _cases() -> tuple[Case, ...]:
+    out: list[Case] = []
+    for theta, m, n in ((45, 1.926, 0.604), (60, 1.486, 0.717), (90, 1.0, 1.0)):
+        out.append(
+            Case(
+                id=f"contact.hertz_mn.theta_{theta}",
+                title=f"Hertz coefficients m, n at theta = {theta} deg",
+                source="Hertz coefficient table (Johnson 1985, Contact Mechanics, ch. 4); "
+                + VALIDATION_MD,
+                quantity="m, n (-)",
+                inputs={"theta_deg": theta},
+                expected=Near((m, n), abs=2e-3),
+                justification="the table gives 3 decimals; the elliptic-integral solution is "
+                "exact, so the table's rounding (and interpolation in older tables) is the limit",
+                compute=hertz_coefficients,
+            )
+        )
+    for a, b, c in (
+        (1.0, 1.0, (4.12, 3.67, 1.47)),
+        (0.5, 1.0, (3.62, 3.01, 0.929)),
+        (1.0, 0.5, (5.10, 4.90, 2.62)),
+    ):
+        label = "a/b = 1" if a == b else (f"a/b = {a / b:g}" if a < b else f"b/a = {b / a:g}")
+        out.append(
+            Case(
+                id=f"contact.kalker_node.{label.replace(' = ', '_').replace('/', '')}",
+                title=f"Kalker creep coefficients at a table node ({label}, nu = 0.25)",
+                source="Kalker 1990, Three-dimensional elastic bodies in rolling contact, "
+                "App. E, Table E.3",
+                quantity="C11, C22, C23 (-)",
+                inputs={"a": a, "b": b},
+                expected=Near(c),
+                justification="at a node the interpolation must return the tabulated digits",
+                compute=kalker_node,
+            )
+        )
+    ratio = (2 ** (2 / 3), 2 ** (2 / 3), 2.0)
+    out.append(
+        Case(
+            id="contact.load_scaling.formula",
+            title="load scaling of the creep coefficients (CreepCoefficients.at_load)",
+            source="Hertz: a, b ~ N^(1/3), so f11, f22 ~ N^(2/3) and f23 ~ N (Kalker 1990, "
+            "f = G ab C); " + VALIDATION_MD,
+            quantity="f11, f22, f23 ratios on doubling the wheel load (-)",
+            inputs={"preset": "manchester"},
+            expected=Near(ratio, rel=1e-3),
+            justification="an identity; 0.1 % as VALIDATION.md",
+            compute=load_scaling_formula,
+        )
+    )
+    out.append(
+        Case(
+            id="contact.load_scaling.hertz_route",
+            title="load scaling of the creep coefficients recomputed through Hertz and Kalker",
+            source="as above; here the ellipse is recomputed at twice every mass",
+            quantity="f11, f22, f23 ratios on doubling the wheel load (-)",
+            inputs={"preset": "manchester"},
+            expected=Near(ratio, rel=1e-3),
+            justification="a/b does not change with the load, so the Kalker C stay the same: "
+            "an identity to round-off; 0.1 % as VALIDATION.md",
+            compute=load_scaling_hertz,
+        )
+    )
+    for beta, value, tol, why in (
+        (0.001, 0.001, 1e-6, "beta - beta^2/3 differs from beta by 3e-7"),
+        (1.0, 0.7037, 1e-4, "the published value is rounded to 4 decimals (exact 0.703704)"),
+        (3.0, 1.0, 1e-6, "the cubic reaches 1 exactly at beta = 3"),
+        (10.0, 1.0, 1e-6, "saturated: exactly 1"),
+    ):
+        out.append(
+            Case(
+                id=f"contact.saturation.beta_{beta:g}",
+                title=f"Shen-Hedrick-Elkins saturation at beta = {beta:g}",
+                source="Shen, Hedrick & Elkins 1983 (8th IAVSD Symposium): "
+                "F/(mu N) = beta - beta^2/3 + beta^3/27 for beta <= 3, else 1; " + VALIDATION_MD,
+                quantity="|F_sat| / (mu N) (-)",
+                inputs={"beta": beta},
+                expected=Near(value, abs=tol),
+                justification=why,
+                compute=saturated_force,
+            )
+        )
+    out.append(
+        Case(
+            id="contact.saturation.continuity",
+            title="the saturation law is continuous where the cubic meets 1 (beta = 3)",
+            source="Shen, Hedrick & Elkins 1983: the cubic and its slope reach 1 and 0 at 3",
+            quantity="jump of F/(mu N) across beta = 3 +- 1e-9 (-)",
+            inputs={"beta": 3.0},
+            expected=Near(0.0, abs=1e-8),
+            justification="the slope is 0 at beta = 3, so a 2e-9 step changes F by ~1e-18",
+            compute=saturation_jump,
+        )
+    )
+    for preset in ("manchester", "he_mcphee_2005"):
+        out.append(
+            Case(
+                id=f"contact.static_wheel_loads.sum.{preset}",
+                title=f"static wheel loads sum to the vehicle weight ({preset})",
+                source="statics; VALIDATION.md (curving row: static wheel loads)",
+                quantity="sum of the 8 wheel loads / (M g) (-)",
+                inputs={"preset": preset},
+                expected=Near(1.0, rel=1e-12),
+                justification="an identity: round-off only",
+                compute=wheel_loads_sum_ratio,
+            )
+        )
+    out.append(
+        Case(
+            id="contact.static_wheel_loads.manchester",
+            title="Manchester Vehicle 1: static wheel load",
+            source="Iwnicki 1998 (Manchester Benchmarks) masses; 54.55 kN per wheel: "
+            "VALIDATION.md; ADAMS/Rail and UM quote 54.4 and 55.0 kN on wheelset 1",
+            quantity="static vertical load of each wheel (N)",
+            inputs={"preset": "manchester"},
+            expected=Near(54.55e3, rel=5e-3),
+            justification="0.5 %: as VALIDATION.md; the published 54.55 kN is rounded and g "
+            "differs between sources (9.81 vs 9.807)",
+            compute=wheel_loads,
+        )
+    )
+    return tuple(out)
+
+
+def figures(results, backend) -> dict[str, Any]:
+    """``contact``: Hertz m, n against theta with the tabulated points, the saturation curve
+    with its points, the Kalker table with the checked nodes."""
+    from matplotlib.figure import Figure
+    from railmdo.vehiclemodels.contact import hertz_mn, kalker_table, saturation_factor
+
+    rows = [r for r in results if r.got is not None]
+    if not rows:
+        return {}
+    fig = Figure(figsize=(15, 4.5), layout="constrained")
+    ax_h, ax_s, ax_k = fig.subplots(1, 3)
+    theta = np.linspace(20, 90, 120)
+    mn = np.array([hertz_mn(math.radians(t)) for t in theta])
+    ax_h.plot(theta, mn[:, 0], "C0-", label="m (elliptic integrals)")
+    ax_h.plot(theta, mn[:, 1], "C1-", label="n (elliptic integrals)")
+    hertz = [r for r in rows if r.case.id.startswith("contact.hertz_mn")]
+    for i, r in enumerate(hertz):
+        t = r.case.inputs["theta_deg"]
+        ax_h.plot([t, t], r.expected, "kx", ms=9, label="table" if i == 0 else None)
+    ax_h.set_xlabel("auxiliary angle theta (deg)")
+    ax_h.set_ylabel("Hertz coefficient (-)")
+    ax_h.set_title("Hertz m, n")
+    ax_h.legend(fontsize=8)
+    beta = np.linspace(0, 5, 300)
+    ax_s.plot(beta, beta * saturation_factor(beta), "C0-", label="Shen-Hedrick-Elkins")
+    ax_s.plot(beta, beta, "C7--", lw=0.8, label="linear (unsaturated)")
+    sat = [r for r in rows if r.case.id.startswith("contact.saturation.beta")]
+    ax_s.plot(
+        [r.data["beta"] for r in sat],
+        [r.expected for r in sat],
+        "kx",
+        ms=9,
+        label="published values",
+    )
+    ax_s.set_xlim(0, 5)
+    ax_s.set_ylim(0, 1.2)
+    ax_s.set_xlabel("beta = |F_lin| / (mu N) (-)")
+    ax_s.set_ylabel("|F_sat| / (mu N) (-)")
+    ax_s.set_title("creep force saturation")
+    ax_s.legend(fontsize=8)
+    g, side, c = kalker_table()
+    # one axis: a/b from 0.1 to 1, then b/a back down to the table's end, as a/b > 1
+    x = np.where(side == 0, g, 1 / g)
+    order = np.argsort(x)
+    for j, name in enumerate(("C11", "C22", "C23")):
+        ax_k.plot(x[order], c[order, j], f"C{j}.-", label=name)
+    for i, r in enumerate(r for r in rows if r.case.id.startswith("contact.kalker_node")):
+        ratio = r.case.inputs["a"] / r.case.inputs["b"]
+        ax_k.plot(
+            [ratio] * 3, r.got, "ko", mfc="none", ms=9, label="checked node" if i == 0 else None
+        )
+    ax_k.set_xscale("log")
+    ax_k.set_xlabel("a / b (-)")
+    ax_k.set_ylabel("Kalker coefficient (-)")
+    ax_k.set_title("Kalker table (nu = 0.25)")
+    ax_k.legend(fontsize=8)
+    fig.suptitle("contact laws")
+    return {"contact": fig}
+
+
+FAMILY = Family(
+    name="contact",
+    title="Wheel-rail contact laws and static loads",
+    cases=_cases(),
+    figures=figures,
+)

@@ -1,0 +1,464 @@
+"""Stability family: the 17-DOF lateral model against analytic results, trends and a second
+route (another backend, Pinocchio, a spinning Exudyn body)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from railmdo.mdo.rail.validation.catalogue import (
+    Case,
+    CaseFailure,
+    Family,
+    Measurement,
+    Near,
+    Trend,
+    strictly_decreasing,
+)
+from railmdo.vehiclemodels.port import Backend, Capability
+from railmdo.vehiclemodels.vehicle import Vehicle, load_vehicle
+
+LATERAL, MASS_MATRIX = Capability.LATERAL, Capability.MASS_MATRIX
+VALIDATION_MD = "VALIDATION.md (stability rows)"
+
+#: No suspension at all: free wheelsets (Klingel) or a bogie free of the car body (Wickens).
+_SECONDARY_OFF = {
+    f"secondary.{k}": 0.0
+    for k in ("kx", "ky", "kz", "cx", "cy", "cz", "bending_yaw_stiffness", "antiroll_bar_stiffness")
+}
+_PRIMARY_OFF = {f"primary.{k}": 0.0 for k in ("kx", "ky", "kz", "cx", "cy", "cz")}
+#: Speed (m/s) of the kinematic cases: any speed gives the same wavelength in the limit.
+KINEMATIC_SPEED = 30.0
+
+
+def free_wheelset_vehicle(conicity: float) -> Vehicle:
+    """Manchester vehicle without suspension, f11 = f22 = 1e12 N (pure rolling), f23 = 0."""
+    return load_vehicle("manchester").replace(
+        **_SECONDARY_OFF,
+        **_PRIMARY_OFF,
+        **{
+            "wheel_rail.conicity": conicity,
+            "wheel_rail.f11": 1e12,
+            "wheel_rail.f22": 1e12,
+            "wheel_rail.f23": 0.0,
+        },
+    )
+
+
+def rigid_bogie_vehicle(conicity: float) -> Vehicle:
+    """Manchester bogies made rigid (primary 1e14 N/m) and free of the car body, with
+    f11 = f22 = 1e10 N (large against inertia), f23 = 0."""
+    return load_vehicle("manchester").replace(
+        **_SECONDARY_OFF,
+        **{
+            "primary.kx": 1e14,
+            "primary.ky": 1e14,
+            "primary.kz": 1e14,
+            "wheel_rail.conicity": conicity,
+            "wheel_rail.f11": 1e10,
+            "wheel_rail.f22": 1e10,
+            "wheel_rail.f23": 0.0,
+        },
+    )
+
+
+_BUILDERS = {"free wheelset": (free_wheelset_vehicle, 4), "rigid bogie": (rigid_bogie_vehicle, 2)}
+
+
+def kinematic_modes(backend: Backend, system: str, conicity: float) -> tuple[np.ndarray, Vehicle]:
+    """The slow oscillating (kinematic) eigenvalues at :data:`KINEMATIC_SPEED`, one per
+    wheelset (free wheelsets) or per bogie (rigid bogies); CaseFailure if the count differs."""
+    from railmdo.vehiclemodels.stability import StateMatrixFactory
+
+    build, count = _BUILDERS[system]
+    vehicle = build(conicity)
+    w = np.linalg.eigvals(StateMatrixFactory(backend.lateral_matrices(vehicle))(KINEMATIC_SPEED))
+    osc = w[(w.imag > 1e-3) & (np.abs(w) < 1e3)]  # kinematic modes: slow and oscillating
+    if osc.size != count:
+        raise CaseFailure(f"{osc.size} kinematic modes found, expected {count} ({system})")
+    return np.sort_complex(osc), vehicle
+
+
+def kinematic_wavelength(backend: Backend, system: str, conicity: float) -> Measurement:
+    """Wavelength 2 pi V / omega (m) of each kinematic mode."""
+    osc, v = kinematic_modes(backend, system, conicity)
+    return Measurement(
+        2 * math.pi * KINEMATIC_SPEED / osc.imag,
+        {
+            "conicity": conicity,
+            "system": system,
+            "r0": v.wheelset.wheel_radius,
+            "a": v.wheelset.contact_semi_distance,
+            "b": v.geometry.bogie_semi_wheelbase,
+        },
+    )
+
+
+def kinematic_damping(backend: Backend, system: str, conicity: float) -> np.ndarray:
+    """Damping ratios |Re| / |lambda| of the kinematic modes (dimensionless)."""
+    osc, _ = kinematic_modes(backend, system, conicity)
+    return np.abs(osc.real) / np.abs(osc)
+
+
+def wickens_wavelength(backend: Backend | None, system: str, conicity: float) -> float:
+    """Rigid-bogie kinematic wavelength 2 pi sqrt(r0 a (1 + b^2/a^2) / lambda) (m), f11 = f22."""
+    v = rigid_bogie_vehicle(conicity)
+    r0, a = v.wheelset.wheel_radius, v.wheelset.contact_semi_distance
+    b = v.geometry.bogie_semi_wheelbase
+    return 2 * math.pi * math.sqrt(r0 * a * (1 + (b / a) ** 2) / conicity)
+
+
+def gyroscopic_entry(backend: Backend, speed: float) -> float:
+    """The backend's V C_gyro[wheelset1.yaw, wheelset1.y] in N m s/m (He & McPhee vehicle)."""
+    from railmdo.vehiclemodels.layout import lateral_labels
+
+    m = backend.lateral_matrices(load_vehicle("he_mcphee_2005"))
+    labels = lateral_labels()
+    return float(speed * m.C_gyro[labels.index("wheelset1.yaw"), labels.index("wheelset1.y")])
+
+
+def spinning_body_entry(backend: Backend | None, speed: float) -> float:
+    """Second route: a wheelset body spinning at V / r0 in Exudyn, D[yaw, roll] times sigma
+    (roll per lateral displacement), in N m s/m."""
+    from railmdo.adapters.spinning_body import spinning_body_yaw_roll_damping
+    from railmdo.vehiclemodels.layout import build_layout
+
+    v = load_vehicle("he_mcphee_2005")
+    ws = v.wheelset
+    d = spinning_body_yaw_roll_damping(ws.mass, (ws.Ixx, ws.Iyy, ws.Izz), speed / ws.wheel_radius)
+    return d * build_layout(v).contacts[0].roll_per_lateral
+
+
+def other_route(backend: Backend) -> Backend:
+    """The independent lateral route: the reference backend, or Exudyn for the reference."""
+    from railmdo.adapters import get_backend
+
+    return get_backend("exudyn" if backend.name == "reference" else "reference")
+
+
+def eigenvalue_agreement(backend: Backend, preset: str) -> float:
+    """Largest relative eigenvalue difference to the other route at 15, 50, 83, 140 m/s."""
+    from railmdo.adapters.testing import eigenvalue_difference
+
+    v = load_vehicle(preset)
+    speeds = (15.0, 50.0, 83.0, 140.0)
+    return eigenvalue_difference(
+        backend.lateral_matrices(v), other_route(backend).lateral_matrices(v), speeds
+    )
+
+
+def _critical_speed(vehicle: Vehicle, backend: Backend, **options: Any):
+    from railmdo.vehiclemodels.stability import StabilityOptions, critical_speed
+
+    result = critical_speed(vehicle, backend, StabilityOptions(**options))
+    if result.critical_speed is None:
+        raise CaseFailure(f"no critical speed: {result.summary()}")
+    return result
+
+
+def preset_critical_speed(backend: Backend, preset: str) -> Measurement:
+    """V_c (m/s) of a preset with the default options; the result is kept for the root locus."""
+    result = _critical_speed(load_vehicle(preset), backend)
+    return Measurement(result.critical_speed, {"result": result})
+
+
+def other_route_critical_speed(backend: Backend, preset: str) -> float:
+    return _critical_speed(load_vehicle(preset), other_route(backend)).critical_speed
+
+
+#: Range of the trend cases' V_c searches (m/s): wide enough for the softest bogie.
+_TREND_OPTIONS = {"speed_min": 5.0, "speed_max": 400.0, "n_speeds": 60}
+
+
+def critical_speed_vs_conicity(backend: Backend, conicities: tuple[float, ...]) -> Measurement:
+    """V_c (m/s) of the He & McPhee vehicle at each conicity."""
+    base = load_vehicle("he_mcphee_2005")
+    vehicles = [base.replace(**{"wheel_rail.conicity": c}) for c in conicities]
+    vcs = [_critical_speed(v, backend, **_TREND_OPTIONS).critical_speed for v in vehicles]
+    return Measurement(np.array(vcs), {"x": conicities})
+
+
+def critical_speed_vs_primary_yaw(backend: Backend, factors: tuple[float, ...]) -> Measurement:
+    """V_c (m/s) of the He & McPhee vehicle with k1x (hence the primary yaw stiffness
+    2 k1x d1^2) scaled by each factor."""
+    base = load_vehicle("he_mcphee_2005")
+    vehicles = [base.replace(**{"primary.kx": f * base.primary.kx}) for f in factors]
+    vcs = [_critical_speed(v, backend, **_TREND_OPTIONS).critical_speed for v in vehicles]
+    return Measurement(np.array(vcs), {"x": factors})
+
+
+def falls_with_conicity(got: np.ndarray, conicities: tuple[float, ...]) -> list[str]:
+    return strictly_decreasing(got, conicities, "V_c")
+
+
+def primary_yaw_optimum(got: np.ndarray, factors: tuple[float, ...]) -> list[str]:
+    """Rises strictly up to the nominal stiffness (factor 1), by more than 1.5x over the first
+    step, and is lower at the stiffest factor than at the nominal (past the optimum)."""
+    vc = dict(zip(factors, got, strict=True))
+    below = [f for f in factors if f <= 1.0]
+    out = [
+        f"V_c({b:g}) = {vc[b]:.4g} does not exceed V_c({a:g}) = {vc[a]:.4g}"
+        for a, b in zip(below, below[1:], strict=False)
+        if not vc[b] > vc[a]
+    ]
+    if not vc[below[1]] > 1.5 * vc[below[0]]:
+        out.append(f"V_c({below[1]:g}) = {vc[below[1]]:.4g} is not 1.5 x V_c({below[0]:g})")
+    stiffest = max(factors)
+    if not vc[stiffest] < vc[1.0]:
+        out.append(f"V_c({stiffest:g}) = {vc[stiffest]:.4g} is not below V_c(1) = {vc[1.0]:.4g}")
+    return out
+
+
+def pinocchio_agreement(backend: Backend, preset: str) -> float:
+    """max |M_backend - M_pinocchio| / max |M_pinocchio| at a random configuration (seed 0)."""
+    from railmdo.adapters.pinocchio_check import check_configuration, random_configuration
+
+    check = check_configuration(load_vehicle(preset), random_configuration(seed=0), backend=backend)
+    return check.mass_matrix_rel_diff
+
+
+def _cases() -> tuple[Case, ...]:
+    out: list[Case] = []
+    for lam, published in ((0.05, 16.505), (0.10, 11.670), (0.20, 8.252)):
+        out.append(
+            Case(
+                id=f"stability.klingel.conicity_{lam:g}",
+                title=f"free wheelset, pure rolling: Klingel wavelength (lambda = {lam:g})",
+                source="Klingel 1883, wavelength 2 pi sqrt(r0 a / lambda); r0 = 0.46, a = 0.75: "
+                + VALIDATION_MD,
+                quantity="kinematic wavelength of each wheelset (m)",
+                inputs={"system": "free wheelset", "conicity": lam},
+                expected=Near(published, rel=5e-3),
+                justification="residual creep (f11 = f22 = 1e12 N, finite) and the gyroscopic "
+                "term shift the frequency by far less than 0.5 %",
+                compute=kinematic_wavelength,
+                capability=LATERAL,
+            )
+        )
+        out.append(
+            Case(
+                id=f"stability.klingel_damping.conicity_{lam:g}",
+                title=f"free wheelset, pure rolling: kinematic modes undamped (lambda = {lam:g})",
+                source="Klingel 1883: pure rolling conserves energy; " + VALIDATION_MD,
+                quantity="damping ratio |Re|/|lambda| of the kinematic modes (-)",
+                inputs={"system": "free wheelset", "conicity": lam},
+                expected=Near(0.0, abs=1e-3),
+                justification="creep damping falls as 1/f11; at 1e12 N it is far below 1e-3",
+                compute=kinematic_damping,
+                capability=LATERAL,
+            )
+        )
+    for lam in (0.05, 0.10, 0.20):
+        out.append(
+            Case(
+                id=f"stability.wickens_bogie.conicity_{lam:g}",
+                title=f"rigid two-axle bogie: kinematic wavelength (lambda = {lam:g})",
+                source="Wickens 2003, Fundamentals of Rail Vehicle Dynamics: rigid-bogie "
+                "kinematic wavelength 2 pi sqrt(r0 a (1 + b^2/a^2) / lambda) for f11 = f22",
+                quantity="kinematic wavelength of each bogie (m)",
+                inputs={"system": "rigid bogie", "conicity": lam},
+                expected=Near(wickens_wavelength, rel=5e-3, route="analytic, Manchester r0 a b"),
+                justification="as Klingel's: finite creep (1e10 N) and the primary (1e14 N/m) "
+                "leave the bogie within 0.5 % of rigid pure rolling (measured about 1e-5)",
+                compute=kinematic_wavelength,
+                capability=LATERAL,
+            )
+        )
+        out.append(
+            Case(
+                id=f"stability.wickens_bogie_damping.conicity_{lam:g}",
+                title=f"rigid two-axle bogie: kinematic modes undamped (lambda = {lam:g})",
+                source="Wickens 2003: the kinematic limit conserves energy",
+                quantity="damping ratio |Re|/|lambda| of the kinematic modes (-)",
+                inputs={"system": "rigid bogie", "conicity": lam},
+                expected=Near(0.0, abs=1e-3),
+                justification="creep damping falls as 1/f11; at 1e10 N it stays below 1e-3",
+                compute=kinematic_damping,
+                capability=LATERAL,
+            )
+        )
+    for speed in (30.0, 90.0):
+        out.append(
+            Case(
+                id=f"stability.gyroscopic.speed_{speed:g}",
+                title=f"gyroscopic yaw couple of a spinning wheelset at {speed:g} m/s",
+                source="rigid-body dynamics: D[yaw, roll] = I_y V / r0 of a body spinning at "
+                "V / r0 (Exudyn linearization), roll = sigma y",
+                quantity="V C_gyro[wheelset1.yaw, wheelset1.y] (N m s/m)",
+                inputs={"speed": speed},
+                expected=Near(spinning_body_entry, rel=1e-9, route="spinning Exudyn body"),
+                justification="both routes are exact linearizations: round-off only",
+                compute=gyroscopic_entry,
+                capability=LATERAL,
+            )
+        )
+    for preset in ("manchester", "he_mcphee_2005"):
+        out.append(
+            Case(
+                id=f"stability.eigenvalues_vs_other_route.{preset}",
+                title=f"lateral eigenvalues against the independent backend ({preset})",
+                source="two assemblies of one linear model: the reference backend (Exudyn for "
+                "the reference itself); " + VALIDATION_MD,
+                quantity="max relative eigenvalue difference at 15, 50, 83, 140 m/s (-)",
+                inputs={"preset": preset},
+                expected=Near(0.0, abs=1e-8),
+                justification="exact assemblies differ by round-off (2e-14 to 5e-14 measured); "
+                "1e-8 admits finite-difference linearization and fails any model difference",
+                compute=eigenvalue_agreement,
+                capability=LATERAL,
+            )
+        )
+        out.append(
+            Case(
+                id=f"stability.critical_speed_vs_other_route.{preset}",
+                title=f"critical speed against the independent backend ({preset})",
+                source="the same analysis on the reference backend (Exudyn for the reference)",
+                quantity="critical speed V_c (m/s), default options",
+                inputs={"preset": preset},
+                expected=Near(other_route_critical_speed, abs=0.02, route="other backend"),
+                justification="each V_c is refined to 0.01 m/s (Brent's xtol): two roots of "
+                "the same function lie within twice that",
+                compute=preset_critical_speed,
+                capability=LATERAL,
+            )
+        )
+        out.append(
+            Case(
+                id=f"stability.mass_matrix_vs_pinocchio.{preset}",
+                title=f"rigid-body mass matrix against Pinocchio ({preset})",
+                source="Pinocchio crba in free-flyer velocities mapped to Rxyz rates; "
+                "VALIDATION.md (inertia row)",
+                quantity="max |M - M_pin| / max |M_pin| at a random configuration (-)",
+                inputs={"preset": preset},
+                expected=Near(0.0, abs=1e-12),
+                justification="both sides are closed-form: round-off (3e-17 measured)",
+                compute=pinocchio_agreement,
+                capability=MASS_MATRIX,
+            )
+        )
+    out.append(
+        Case(
+            id="stability.critical_speed_trend.conicity",
+            title="critical speed falls as conicity rises (He & McPhee vehicle)",
+            source="Wickens 2003 (V_c of a bogie vehicle against conicity); VALIDATION.md",
+            quantity="V_c (m/s) at conicity 0.05, 0.1, 0.15, 0.25, 0.4",
+            inputs={"conicities": (0.05, 0.1, 0.15, 0.25, 0.4)},
+            expected=Trend(
+                "falls as conicity rises",
+                falls_with_conicity,
+                "V_c(lambda_i) > V_c(lambda_i+1) at every step",
+            ),
+            justification="a trend: each V_c is exact to 0.01 m/s, far below the steps "
+            "(2.7 to 13.5 m/s measured)",
+            compute=critical_speed_vs_conicity,
+            capability=LATERAL,
+        )
+    )
+    out.append(
+        Case(
+            id="stability.critical_speed_trend.primary_yaw",
+            title="optimum primary yaw stiffness (He & McPhee vehicle, k1x scaled)",
+            source="Wickens 2003 (optimum yaw stiffness of bogie vehicles); VALIDATION.md",
+            quantity="V_c (m/s) at k1x x 0.03, 0.1, 0.3, 1, 30",
+            inputs={"factors": (0.03, 0.1, 0.3, 1.0, 30.0)},
+            expected=Trend(
+                "rises strongly from a soft primary yaw, peaks near the nominal stiffness, "
+                "falls towards the rigid-bogie limit",
+                primary_yaw_optimum,
+                "rises at every step to x1; V_c(x0.1) > 1.5 V_c(x0.03); V_c(x30) < V_c(x1)",
+            ),
+            justification="a trend: V_c exact to 0.01 m/s; the smallest asserted step is "
+            "3.4 m/s (x1 to x0.3) and 8 m/s past the optimum (measured)",
+            compute=critical_speed_vs_primary_yaw,
+            capability=LATERAL,
+        )
+    )
+    return tuple(out)
+
+
+def figures(results, backend) -> dict[str, Any]:
+    """``stability``: kinematic wavelengths vs conicity over the analytic curves, V_c against
+    conicity and primary yaw stiffness; ``stability_root_locus``: the He & McPhee vehicle."""
+    from matplotlib.figure import Figure
+    from railmdo.vehiclemodels.plots import stability_figure
+
+    by_id = {r.case.id: r for r in results if r.got is not None}
+    out: dict[str, Any] = {}
+    fig = Figure(figsize=(15, 4.5), layout="constrained")
+    ax_w, ax_l, ax_k = fig.subplots(1, 3)
+    lam = np.linspace(0.03, 0.3, 200)
+    drawn = False
+    for system, colour, label in (
+        ("free wheelset", "C0", "Klingel"),
+        ("rigid bogie", "C1", "Wickens rigid bogie"),
+    ):
+        rows = [r for r in by_id.values() if r.data.get("system") == system]
+        if not rows:
+            continue
+        d = rows[0].data
+        geometry = 1 + (d["b"] / d["a"]) ** 2 if system == "rigid bogie" else 1.0
+        ax_w.plot(
+            lam,
+            2 * np.pi * np.sqrt(d["r0"] * d["a"] * geometry / lam),
+            color=colour,
+            label=f"{label}, analytic",
+        )
+        for r in rows:
+            got = np.atleast_1d(r.got)
+            ax_w.plot(
+                [r.data["conicity"]] * got.size,
+                got,
+                "o",
+                color=colour,
+                ms=5,
+                label=f"{label}, {backend.name}" if r is rows[0] else None,
+            )
+            if system == "free wheelset":  # the rigid bogie's expected value is the curve
+                ax_w.plot(
+                    r.data["conicity"],
+                    r.expected,
+                    "kx",
+                    ms=8,
+                    label="published" if r is rows[0] else None,
+                )
+        drawn = True
+    ax_w.set_xlabel("equivalent conicity lambda (-)")
+    ax_w.set_ylabel("kinematic wavelength (m)")
+    ax_w.set_title("kinematic hunting wavelength")
+    ax_w.legend(fontsize=8)
+    for ax, case_id, xlabel, log in (
+        (ax_l, "stability.critical_speed_trend.conicity", "conicity lambda (-)", False),
+        (ax_k, "stability.critical_speed_trend.primary_yaw", "k1x / nominal (-)", True),
+    ):
+        r = by_id.get(case_id)
+        if r is None:
+            ax.set_axis_off()
+            continue
+        ax.plot(r.data["x"], r.got, "o-", color="C2" if r.passed else "C3")
+        ax.set_xscale("log" if log else "linear")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("critical speed V_c (m/s)")
+        ax.set_title(
+            f"{r.case.expected.description[:48]}... ({r.status})"
+            if len(r.case.expected.description) > 48
+            else f"{r.case.expected.description} ({r.status})",
+            fontsize=9,
+        )
+        ax.grid(True, alpha=0.3)
+        drawn = True
+    fig.suptitle(f"stability validation ({backend.name})")
+    if drawn:
+        out["stability"] = fig
+    locus = by_id.get("stability.critical_speed_vs_other_route.he_mcphee_2005")
+    if locus is not None:
+        out["stability_root_locus"] = stability_figure(locus.data["result"])
+    return out
+
+
+FAMILY = Family(
+    name="stability",
+    title="Lateral stability (17-DOF linear model) and the rigid-body inertias",
+    cases=_cases(),
+    figures=figures,
+)
