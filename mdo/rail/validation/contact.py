@@ -10,8 +10,6 @@ import numpy as np
 from railmdo.mdo.rail.validation.catalogue import Case, Family, Measurement, Near
 from railmdo.vehiclemodels.vehicle import GRAVITY, load_vehicle
 
-VALIDATION_MD = "VALIDATION.md (contact rows)"
-
 
 def hertz_coefficients(backend: Any, theta_deg: float) -> tuple[float, float]:
     """Hertz m, n at the auxiliary angle theta (degrees)."""
@@ -93,8 +91,8 @@ def _cases() -> tuple[Case, ...]:
             Case(
                 id=f"contact.hertz_mn.theta_{theta}",
                 title=f"Hertz coefficients m, n at theta = {theta} deg",
-                source="Hertz coefficient table (Johnson 1985, Contact Mechanics, ch. 4); "
-                + VALIDATION_MD,
+                source="Hertz coefficient table; theory: Johnson 1985, Contact Mechanics, ch. 4 "
+                "(m, n from the complete elliptic integrals)",
                 quantity="m, n (-)",
                 inputs={"theta_deg": theta},
                 expected=Near((m, n), abs=2e-3),
@@ -128,11 +126,11 @@ def _cases() -> tuple[Case, ...]:
             id="contact.load_scaling.formula",
             title="load scaling of the creep coefficients (CreepCoefficients.at_load)",
             source="Hertz: a, b ~ N^(1/3), so f11, f22 ~ N^(2/3) and f23 ~ N (Kalker 1990, "
-            "f = G ab C); " + VALIDATION_MD,
+            "f11 = G ab C11, f23 = G (ab)^1.5 C23)",
             quantity="f11, f22, f23 ratios on doubling the wheel load (-)",
             inputs={"preset": "manchester"},
             expected=Near(ratio, rel=1e-3),
-            justification="an identity; 0.1 % as VALIDATION.md",
+            justification="an identity; 0.1 % leaves room for a table-interpolating implementation",
             compute=load_scaling_formula,
         )
     )
@@ -145,7 +143,7 @@ def _cases() -> tuple[Case, ...]:
             inputs={"preset": "manchester"},
             expected=Near(ratio, rel=1e-3),
             justification="a/b does not change with the load, so the Kalker C stay the same: "
-            "an identity to round-off; 0.1 % as VALIDATION.md",
+            "an identity to round-off; 0.1 % as for the formula",
             compute=load_scaling_hertz,
         )
     )
@@ -160,7 +158,7 @@ def _cases() -> tuple[Case, ...]:
                 id=f"contact.saturation.beta_{beta:g}",
                 title=f"Shen-Hedrick-Elkins saturation at beta = {beta:g}",
                 source="Shen, Hedrick & Elkins 1983 (8th IAVSD Symposium): "
-                "F/(mu N) = beta - beta^2/3 + beta^3/27 for beta <= 3, else 1; " + VALIDATION_MD,
+                "F/(mu N) = beta - beta^2/3 + beta^3/27 for beta <= 3, else 1",
                 quantity="|F_sat| / (mu N) (-)",
                 inputs={"beta": beta},
                 expected=Near(value, abs=tol),
@@ -185,7 +183,7 @@ def _cases() -> tuple[Case, ...]:
             Case(
                 id=f"contact.static_wheel_loads.sum.{preset}",
                 title=f"static wheel loads sum to the vehicle weight ({preset})",
-                source="statics; VALIDATION.md (curving row: static wheel loads)",
+                source="statics of the symmetric vehicle (lever rule)",
                 quantity="sum of the 8 wheel loads / (M g) (-)",
                 inputs={"preset": preset},
                 expected=Near(1.0, rel=1e-12),
@@ -198,11 +196,12 @@ def _cases() -> tuple[Case, ...]:
             id="contact.static_wheel_loads.manchester",
             title="Manchester Vehicle 1: static wheel load",
             source="Iwnicki 1998 (Manchester Benchmarks) masses; 54.55 kN per wheel: "
-            "VALIDATION.md; ADAMS/Rail and UM quote 54.4 and 55.0 kN on wheelset 1",
+            "M g / 8; ADAMS/Rail and UM models quote 54.4 and 55.0 kN on wheelset 1 "
+            "(Sresakoolchai & Puttasrijaru, doi:10.1007/s42452-026-08531-2, Table 1)",
             quantity="static vertical load of each wheel (N)",
             inputs={"preset": "manchester"},
             expected=Near(54.55e3, rel=5e-3),
-            justification="0.5 %: as VALIDATION.md; the published 54.55 kN is rounded and g "
+            justification="0.5 %: the published 54.55 kN is rounded and g "
             "differs between sources (9.81 vs 9.807)",
             compute=wheel_loads,
         )

@@ -52,7 +52,7 @@ def _cases() -> tuple[Case, ...]:
             id=f"mdo.sellar.{name}",
             title=f"Sellar problem by {label} with SQP",
             source="Sellar, Batill & Renaud 1996 (AIAA 96-0714): f = 3.18339 at "
-            "z = (1.9776, 0), x = 0, y1 = 3.16; VALIDATION.md (MDO row)",
+            "z = (1.9776, 0), x = 0, y1 = 3.16",
             quantity="f, z1, z2, x, y1 at the optimum (-)",
             inputs={"formulation": name},
             expected=Near(tuple(sellar.OPTIMUM[k] for k in KEYS), abs=1e-4),

@@ -20,7 +20,6 @@ from railmdo.vehiclemodels.port import Backend, Capability
 from railmdo.vehiclemodels.vehicle import Vehicle, load_vehicle
 
 LATERAL, MASS_MATRIX = Capability.LATERAL, Capability.MASS_MATRIX
-VALIDATION_MD = "VALIDATION.md (stability rows)"
 
 #: No suspension at all: free wheelsets (Klingel) or a bogie free of the car body (Wickens).
 _SECONDARY_OFF = {
@@ -225,8 +224,8 @@ def _cases() -> tuple[Case, ...]:
             Case(
                 id=f"stability.klingel.conicity_{lam:g}",
                 title=f"free wheelset, pure rolling: Klingel wavelength (lambda = {lam:g})",
-                source="Klingel 1883, wavelength 2 pi sqrt(r0 a / lambda); r0 = 0.46, a = 0.75: "
-                + VALIDATION_MD,
+                source="Klingel 1883, kinematic wavelength 2 pi sqrt(r0 a / lambda), evaluated "
+                "for r0 = 0.46 m, a = 0.75 m",
                 quantity="kinematic wavelength of each wheelset (m)",
                 inputs={"system": "free wheelset", "conicity": lam},
                 expected=Near(published, rel=5e-3),
@@ -240,7 +239,7 @@ def _cases() -> tuple[Case, ...]:
             Case(
                 id=f"stability.klingel_damping.conicity_{lam:g}",
                 title=f"free wheelset, pure rolling: kinematic modes undamped (lambda = {lam:g})",
-                source="Klingel 1883: pure rolling conserves energy; " + VALIDATION_MD,
+                source="Klingel 1883: pure rolling conserves energy (undamped kinematic mode)",
                 quantity="damping ratio |Re|/|lambda| of the kinematic modes (-)",
                 inputs={"system": "free wheelset", "conicity": lam},
                 expected=Near(0.0, abs=1e-3),
@@ -299,7 +298,7 @@ def _cases() -> tuple[Case, ...]:
                 id=f"stability.eigenvalues_vs_other_route.{preset}",
                 title=f"lateral eigenvalues against the independent backend ({preset})",
                 source="two assemblies of one linear model: the reference backend (Exudyn for "
-                "the reference itself); " + VALIDATION_MD,
+                "the reference itself)",
                 quantity="max relative eigenvalue difference at 15, 50, 83, 140 m/s (-)",
                 inputs={"preset": preset},
                 expected=Near(0.0, abs=1e-8),
@@ -327,8 +326,8 @@ def _cases() -> tuple[Case, ...]:
             Case(
                 id=f"stability.mass_matrix_vs_pinocchio.{preset}",
                 title=f"rigid-body mass matrix against Pinocchio ({preset})",
-                source="Pinocchio crba in free-flyer velocities mapped to Rxyz rates; "
-                "VALIDATION.md (inertia row)",
+                source="Pinocchio crba (joint-space inertia) in free-flyer velocities mapped to "
+                "Exudyn Rxyz rates",
                 quantity="max |M - M_pin| / max |M_pin| at a random configuration (-)",
                 inputs={"preset": preset},
                 expected=Near(0.0, abs=1e-12),
@@ -341,7 +340,7 @@ def _cases() -> tuple[Case, ...]:
         Case(
             id="stability.critical_speed_trend.conicity",
             title="critical speed falls as conicity rises (He & McPhee vehicle)",
-            source="Wickens 2003 (V_c of a bogie vehicle against conicity); VALIDATION.md",
+            source="Wickens 2003 (V_c of a bogie vehicle against conicity)",
             quantity="V_c (m/s) at conicity 0.05, 0.1, 0.15, 0.25, 0.4",
             inputs={"conicities": (0.05, 0.1, 0.15, 0.25, 0.4)},
             expected=Trend(
@@ -359,7 +358,7 @@ def _cases() -> tuple[Case, ...]:
         Case(
             id="stability.critical_speed_trend.primary_yaw",
             title="optimum primary yaw stiffness (He & McPhee vehicle, k1x scaled)",
-            source="Wickens 2003 (optimum yaw stiffness of bogie vehicles); VALIDATION.md",
+            source="Wickens 2003 (optimum yaw stiffness of bogie vehicles)",
             quantity="V_c (m/s) at k1x x 0.03, 0.1, 0.3, 1, 30",
             inputs={"factors": (0.03, 0.1, 0.3, 1.0, 30.0)},
             expected=Trend(

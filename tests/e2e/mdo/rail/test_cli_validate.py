@@ -1,0 +1,113 @@
+"""``railmdo validate`` as a user runs it: both built-in backends pass and write the report."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from railmdo.mdo.rail.validation import cases
+
+
+def railmdo(*args, cwd):
+    return subprocess.run(
+        [sys.executable, "-m", "railmdo.mdo.rail.cli", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+
+
+def test_validate_exudyn_prints_the_table_and_writes_the_report(tmp_path):
+    out = railmdo("validate", "--out", str(tmp_path / "report"), cwd=tmp_path)
+    assert out.returncode == 0, out.stdout + out.stderr
+    header = out.stdout.splitlines()[0].split()
+    assert header == [
+        "case",
+        "source",
+        "quantity",
+        "expected",
+        "got",
+        "tolerance",
+        "result",
+        "time_s",
+    ]
+    for case in cases():
+        assert f"{case.id[:45]}" in out.stdout, case.id
+    assert "PASSED" in out.stdout and "0 failed, 0 errors, 0 skipped (backend exudyn" in out.stdout
+    report = tmp_path / "report" / "validation.md"
+    text = report.read_text()
+    assert "# railmdo validation: backend `exudyn`" in text
+    assert text.count("| pass |") == len(cases())
+    for stem in ("stability", "stability_root_locus", "contact", "mdo"):
+        png = tmp_path / "report" / f"{stem}.png"
+        assert png.read_bytes()[:4] == b"\x89PNG" and png.stat().st_size > 20_000, stem
+        assert f"![{stem}]({stem}.png)" in text
+
+
+def test_validate_reference_json(tmp_path):
+    out = railmdo("validate", "--backend", "reference", "--json", "--out", "r", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["ok"] and data["backend"] == "reference"
+    assert data["report"] == "r/validation.md" and (tmp_path / "r" / "validation.md").is_file()
+    skipped = {c["id"]: c["detail"] for c in data["cases"] if c["status"] == "skip"}
+    assert set(skipped) == {
+        c.id for c in cases() if c.capability is not None and c.capability.value == "mass_matrix"
+    }
+    assert all("lacks capability 'mass_matrix'" in d for d in skipped.values())
+    assert data["counts"]["pass"] == len(cases()) - len(skipped)
+
+
+def test_validate_only_families_without_cases(tmp_path):
+    out = railmdo("validate", "--only", "ride,curving", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    if "ride" not in {c.family for c in cases()}:
+        assert "ride: no cases yet" in out.stdout
+    assert "PASSED" in out.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("--only", "stability,wear"), "railmdo: error: --only: unknown family 'wear'"),
+        (("--out", "file.txt"), "railmdo: error: --out file.txt: exists and is not a folder"),
+    ],
+)
+def test_validate_user_errors(tmp_path, args, message):
+    (tmp_path / "file.txt").write_text("x")
+    out = railmdo("validate", *args, cwd=tmp_path)
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines() == [out.stderr.strip()]  # one line, no traceback
+    assert out.stderr.startswith(message), out.stderr
+
+
+WRONG_BACKEND = """
+import dataclasses
+from railmdo.adapters.reference import ReferenceBackend
+
+class DoubledGyroscopic(ReferenceBackend):
+    name = "doubled_gyroscopic"
+
+    def lateral_matrices(self, vehicle):
+        m = super().lateral_matrices(vehicle)
+        return dataclasses.replace(m, C_gyro=2 * m.C_gyro, backend=self.name)
+"""
+
+
+def test_validate_fails_a_wrong_backend_with_exit_status_1(tmp_path, monkeypatch, capsys):
+    """A registered third-party backend with a modelling error: the catalogue finds it."""
+    import railmdo.adapters
+    from railmdo.mdo.rail.cli import main
+
+    (tmp_path / "wrong_backend.py").write_text(WRONG_BACKEND)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setitem(
+        railmdo.adapters._BUILTIN, "doubled_gyroscopic", "wrong_backend:DoubledGyroscopic"
+    )
+    assert main(["validate", "--backend", "doubled_gyroscopic", "--only", "stability"]) == 1
+    printed = capsys.readouterr().out
+    assert "fail stability.gyroscopic.speed_30" in printed
+    assert "FAILED" in printed and "backend doubled_gyroscopic" in printed
