@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from railmdo.mdo.rail.cli.common import CliError, add_backend_option
+from railmdo.mdo.rail.validation.catalogue import ORDER
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -21,7 +22,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--only",
         default=None,
         metavar="FAMILIES",
-        help="comma-separated families: stability, contact, ride, curving, mdo (default: all)",
+        help=f"comma-separated families: {', '.join(ORDER)} (default: all)",
     )
     va.add_argument(
         "--out",

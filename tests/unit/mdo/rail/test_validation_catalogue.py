@@ -22,6 +22,7 @@ from railmdo.mdo.rail.validation import (
     run_case,
 )
 from railmdo.mdo.rail.validation.catalogue import format_value
+from railmdo.mdo.rail.validation.report import COLUMNS
 from railmdo.vehiclemodels.port import BackendBase, Capability
 
 import railmdo
@@ -193,16 +194,7 @@ def test_result_object_exports(tmp_path):
     result = run(backend="reference", only="contact,mdo")
     assert result.ok
     frame = result.to_pandas()
-    assert list(frame.columns[:8]) == [
-        "case",
-        "source",
-        "quantity",
-        "expected",
-        "got",
-        "tolerance",
-        "result",
-        "time_s",
-    ]
+    assert tuple(frame.columns[:8]) == COLUMNS and frame.columns[8] == "detail"
     assert len(frame) == len(cases(["contact", "mdo"]))
     data = json.loads(result.to_json())
     assert data["ok"] and data["backend"] == "reference"
