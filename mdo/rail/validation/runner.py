@@ -63,26 +63,22 @@ def run_case(case: Case, backend: Backend | None, include_slow: bool = False) ->
     if reason is not None:
         return CaseResult(case, SKIP, expected=_static_expected(case), detail=reason)
     start = time.perf_counter()
-    expected = None
+    expected = value = None
+    data: dict = {}
     try:
         expected = case.expected.resolve(backend, case.inputs)
         out = case.compute(backend, **case.inputs)
+        elapsed = time.perf_counter() - start
+        value, data = (out.value, out.data) if isinstance(out, Measurement) else (out, {})
+        passed, detail = case.expected.check(value, expected, case.inputs)
     except CaseFailure as exc:
-        return CaseResult(
-            case, FAIL, expected=expected, detail=str(exc), time_s=time.perf_counter() - start
-        )
-    except Exception as exc:  # a case that cannot be computed is a finding, not a crash
-        return CaseResult(
-            case,
-            ERROR,
-            expected=expected,
-            detail=f"{type(exc).__name__}: {exc}",
-            time_s=time.perf_counter() - start,
-        )
-    elapsed = time.perf_counter() - start
-    value, data = (out.value, out.data) if isinstance(out, Measurement) else (out, {})
-    passed, detail = case.expected.check(value, expected, case.inputs)
-    return CaseResult(case, PASS if passed else FAIL, value, expected, detail, elapsed, data)
+        status, detail, elapsed = FAIL, str(exc), time.perf_counter() - start
+    except Exception as exc:  # a case that cannot be computed or judged is a finding
+        status, detail = ERROR, f"{type(exc).__name__}: {exc}"
+        elapsed = time.perf_counter() - start
+    else:
+        status = PASS if passed else FAIL
+    return CaseResult(case, status, value, expected, detail, elapsed, data)
 
 
 def _backend(backend: str | Backend | None) -> Backend:

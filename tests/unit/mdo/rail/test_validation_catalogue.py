@@ -165,6 +165,9 @@ def test_verdicts_failure_error_trend_and_slow():
 
     err = run_case(_case(broken, Near(1.0)), None)
     assert err.status == "error" and err.detail == "ZeroDivisionError: boom"
+    assert run_case(_case(lambda b, x: None, Near(1.0)), None).status == "fail"  # no number
+    unjudged = run_case(_case(lambda b, x: "text", Near(1.0)), None)  # cannot even be judged
+    assert unjudged.status == "error" and unjudged.detail.startswith("ValueError")
 
     def rises(got, x):
         return [] if got[1] > got[0] else [f"{got[1]} <= {got[0]}"]
@@ -209,3 +212,19 @@ def test_facade():
     assert railmdo.validation.run is run
     assert "validation" in railmdo.__all__
     assert railmdo.validation.run(backend="reference", only="contact").ok
+
+
+def test_trend_rules_reject_the_wrong_shapes():
+    from railmdo.mdo.rail.validation.stability import falls_with_conicity, primary_yaw_optimum
+
+    lam = (0.05, 0.1, 0.15)
+    assert falls_with_conicity(np.array([90.0, 85.0, 80.0]), lam) == []
+    assert falls_with_conicity(np.array([90.0, 91.0, 80.0]), lam) == [
+        "V_c(0.1) = 91 is not below V_c(0.05) = 90"
+    ]
+    factors = (0.03, 0.1, 0.3, 1.0, 30.0)
+    assert primary_yaw_optimum(np.array([29.0, 53.0, 81.0, 84.0, 76.0]), factors) == []
+    monotonic = primary_yaw_optimum(np.array([29.0, 53.0, 81.0, 84.0, 90.0]), factors)
+    assert monotonic == ["V_c(30) = 90 is not below V_c(1) = 84"]
+    weak = primary_yaw_optimum(np.array([50.0, 53.0, 52.0, 84.0, 76.0]), factors)
+    assert len(weak) == 2 and "is not 1.5 x V_c(0.03)" in weak[1]
