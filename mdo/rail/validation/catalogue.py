@@ -187,9 +187,10 @@ class Case:
 class Family:
     """A family of cases (one module) and its figure(s) for the report.
 
-    ``figures(results, backend)`` gets the family's :class:`CaseResult` rows (with their
-    measurement data) and returns ``{file stem: matplotlib Figure}``; it draws what the rows
-    hold and leaves out what was skipped.
+    ``figures(results, backend)`` gets the family's :class:`CaseResult` rows that ran (with
+    their measurement data) and an object naming the backend (``backend.name``), and returns
+    ``{file stem: matplotlib Figure}`` (build them with ``matplotlib.figure.Figure``, no pyplot);
+    it draws what the rows hold and leaves out what is missing.
     """
 
     name: str

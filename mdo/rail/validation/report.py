@@ -9,9 +9,9 @@ if TYPE_CHECKING:  # pragma: no cover
     from railmdo.mdo.rail.validation.result import ValidationResult
 
 COLUMNS = ("case", "source", "quantity", "expected", "got", "tolerance", "result", "time_s")
-#: Widths of the printed columns (characters); longer text is cut with "~" (the markdown report
-#: and --json carry it whole).
-WIDTHS = {"case": 46, "source": 30, "quantity": 30, "expected": 26, "got": 26, "tolerance": 22}
+#: Widths of the printed columns (characters; case ids are never cut); longer text is cut with
+#: "~" (the markdown report and --json carry it whole).
+WIDTHS = {"source": 30, "quantity": 30, "expected": 26, "got": 26, "tolerance": 22}
 
 
 def _cut(text: str, width: int | None) -> str:

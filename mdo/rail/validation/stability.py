@@ -110,10 +110,8 @@ def wickens_wavelength(backend: Backend | None, system: str, conicity: float) ->
 
 def gyroscopic_entry(backend: Backend, speed: float) -> float:
     """The backend's V C_gyro[wheelset1.yaw, wheelset1.y] in N m s/m (He & McPhee vehicle)."""
-    from railmdo.vehiclemodels.layout import lateral_labels
-
     m = backend.lateral_matrices(load_vehicle("he_mcphee_2005"))
-    labels = lateral_labels()
+    labels = list(m.coordinates)  # the backend's own labels (the port fixes their names)
     return float(speed * m.C_gyro[labels.index("wheelset1.yaw"), labels.index("wheelset1.y")])
 
 

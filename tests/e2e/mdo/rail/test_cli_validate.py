@@ -35,7 +35,7 @@ def test_validate_exudyn_prints_the_table_and_writes_the_report(tmp_path):
         "time_s",
     ]
     for case in cases():
-        assert f"{case.id[:45]}" in out.stdout, case.id
+        assert f"\n{case.id} " in out.stdout, case.id
     assert "PASSED" in out.stdout and "0 failed, 0 errors, 0 skipped (backend exudyn" in out.stdout
     report = tmp_path / "report" / "validation.md"
     text = report.read_text()
