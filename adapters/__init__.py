@@ -1,37 +1,164 @@
 """Engine adapters implementing the :mod:`railmdo.vehiclemodels.port` backend protocol.
 
-Backends are found by name: the built-in ones and any installed package's entry points in the
-group ``railmdo.backends`` (a ``name = "module:Class"`` pointing at a backend class or factory).
+Backends are found by name: the built-in ones and any installed distribution's entry points in
+the group ``railmdo.backends`` (``name = "module:attr"``, where ``attr`` is a backend class or a
+factory, called with no arguments). A built-in name cannot be taken over by another
+distribution, and the first distribution to register a name keeps it: such entry points are
+ignored and reported by :func:`registry_warnings` (and ``railmdo backends``), as is a backend
+whose ``name`` differs from the name it is registered under.
 """
 
 from __future__ import annotations
 
+import warnings
+from dataclasses import dataclass, field
 from importlib import import_module
 from importlib.metadata import entry_points
 
-from railmdo.vehiclemodels.port import Backend
+from railmdo.vehiclemodels.port import Backend, missing_methods
 
 ENTRY_POINT_GROUP = "railmdo.backends"
 _BUILTIN = {
     "exudyn": "railmdo.adapters.exudyn_backend:ExudynBackend",
     "reference": "railmdo.adapters.reference:ReferenceBackend",
 }
+_OWN_DISTRIBUTION = "railmdo"
 
 
-class UnknownBackendError(LookupError):
+class BackendError(Exception):
+    """A backend cannot be found, loaded or used as a backend (a user error at the CLI)."""
+
+
+class UnknownBackendError(BackendError, LookupError):
     """No backend is registered under the requested name."""
 
 
-def _registry() -> dict[str, object]:
-    found: dict[str, object] = dict(_BUILTIN)
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        found.setdefault(ep.name, ep)
-    return found
+class BackendLoadError(BackendError):
+    """A registered entry point could not be imported or called."""
+
+
+class InvalidBackendError(BackendError, TypeError):
+    """The object an entry point produced lacks a name, capabilities or a declared method."""
+
+
+class RegistryWarning(UserWarning):
+    """A backend registered under one name calls itself by another."""
+
+
+@dataclass(frozen=True)
+class BackendEntry:
+    """Where a backend name comes from: the ``module:attr`` value and the distribution."""
+
+    name: str
+    value: str
+    distribution: str
+    version: str
+
+    @property
+    def builtin(self) -> bool:
+        return _BUILTIN.get(self.name) == self.value
+
+    def describe(self) -> str:
+        """``"entry point 'acme = acme_rail:AcmeBackend' of distribution acme-rail 1.0"``."""
+        return (
+            f"entry point '{self.name} = {self.value}' (group {ENTRY_POINT_GROUP}) of "
+            f"distribution {self.distribution} {self.version}"
+        )
+
+
+def _scan() -> tuple[dict[str, BackendEntry], list[str]]:
+    """The entry used for each name, and the ignored entry points as warning messages."""
+    from railmdo import __version__
+
+    found = {
+        name: BackendEntry(name, value, _OWN_DISTRIBUTION, __version__)
+        for name, value in _BUILTIN.items()
+    }
+    ignored: list[str] = []
+    eps = sorted(
+        entry_points(group=ENTRY_POINT_GROUP),
+        key=lambda ep: (ep.name, ep.dist.name if ep.dist else ""),
+    )
+    for ep in eps:
+        dist = ep.dist.name if ep.dist is not None else "<unknown>"
+        entry = BackendEntry(ep.name, ep.value, dist, ep.dist.version if ep.dist else "?")
+        kept = found.get(ep.name)
+        if kept is None:
+            found[ep.name] = entry
+        elif kept.value == entry.value:
+            continue  # railmdo's own registration of a built-in, or the same target twice
+        elif kept.builtin:
+            ignored.append(
+                f"{entry.describe()} shadows the built-in backend {ep.name!r}: ignored "
+                f"(choose another name)"
+            )
+        else:
+            ignored.append(
+                f"{entry.describe()} registers the name {ep.name!r} already taken by "
+                f"{kept.describe()}: ignored"
+            )
+    return found, ignored
+
+
+def registered_backends() -> dict[str, BackendEntry]:
+    """Every backend name with the entry :func:`get_backend` loads for it."""
+    return _scan()[0]
 
 
 def available_backends() -> list[str]:
     """Names of every backend that can be requested (built-in and entry points)."""
-    return sorted(_registry())
+    return sorted(registered_backends())
+
+
+def registry_warnings() -> list[str]:
+    """Entry points that were ignored: a built-in name shadowed, or a name registered twice."""
+    return _scan()[1]
+
+
+def load_backend(name: str) -> tuple[Backend, BackendEntry]:
+    """Import and instantiate the backend registered as ``name``, without checking its shape.
+
+    Raises
+    ------
+    UnknownBackendError
+        Naming the available backends.
+    BackendLoadError
+        Naming the entry point and its distribution, when importing or calling it fails.
+    """
+    registry = registered_backends()
+    if name not in registry:
+        raise UnknownBackendError(
+            f"backend: unknown name {name!r}; available: {', '.join(sorted(registry))}"
+        )
+    entry = registry[name]
+    module, _, attr = entry.value.partition(":")
+    try:
+        factory = import_module(module)
+        for part in attr.split(".") if attr else ():
+            factory = getattr(factory, part)
+    except Exception as exc:  # noqa: BLE001 - any import failure is reported the same way
+        raise BackendLoadError(
+            f"backend {name!r}: {entry.describe()} cannot be loaded: {type(exc).__name__}: {exc}"
+        ) from exc
+    try:
+        backend = factory()
+    except Exception as exc:  # noqa: BLE001
+        raise BackendLoadError(
+            f"backend {name!r}: {entry.describe()}: calling {entry.value}() with no arguments "
+            f"raised {type(exc).__name__}: {exc}"
+        ) from exc
+    return backend, entry
+
+
+def name_warnings(name: str, backend: object) -> list[str]:
+    """Problems with the name under which ``backend`` was registered as ``name``."""
+    own = getattr(backend, "name", None)
+    if isinstance(own, str) and own and own != name:
+        return [
+            f"backend registered as {name!r} calls itself {own!r} (its results will say "
+            f"{own!r}): register it under its own name"
+        ]
+    return []
 
 
 def get_backend(name: str) -> Backend:
@@ -41,22 +168,76 @@ def get_backend(name: str) -> Backend:
     ------
     UnknownBackendError
         Naming the available backends, if ``name`` is not registered.
+    BackendLoadError
+        Naming the entry point and its distribution, if it cannot be imported or called.
+    InvalidBackendError
+        If the produced object has no proper ``name``/``capabilities`` or lacks the method of a
+        capability it declares (the message names the method).
+
+    A backend whose ``name`` differs from ``name`` is returned with a :class:`RegistryWarning`.
     """
-    registry = _registry()
-    if name not in registry:
-        raise UnknownBackendError(
-            f"backend: unknown name {name!r}; available: {', '.join(sorted(registry))}"
+    backend, entry = load_backend(name)
+    problems = missing_methods(backend)
+    if problems:
+        raise InvalidBackendError(
+            f"backend {name!r} ({entry.describe()}) is not a valid backend: " + "; ".join(problems)
         )
-    target = registry[name]
-    if isinstance(target, str):
-        module, _, attr = target.partition(":")
-        factory = getattr(import_module(module), attr)
-    else:
-        factory = target.load()
-    backend = factory()
-    if not isinstance(backend, Backend):
-        raise TypeError(f"backend {name!r}: {factory!r} did not produce a Backend")
+    for message in name_warnings(name, backend):
+        warnings.warn(message, RegistryWarning, stacklevel=2)
     return backend
 
 
-__all__ = ["ENTRY_POINT_GROUP", "UnknownBackendError", "available_backends", "get_backend"]
+@dataclass(frozen=True)
+class BackendInfo:
+    """One line of ``railmdo backends``: where a backend comes from and what it offers."""
+
+    entry: BackendEntry
+    capabilities: tuple[str, ...] | None = None  # None when it could not be loaded
+    error: str | None = None
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+
+def describe_backends() -> tuple[list[BackendInfo], list[str]]:
+    """Load every registered backend: its capabilities or the error, and its warnings; also the
+    registry's warnings (ignored entry points)."""
+    infos = []
+    for name, entry in sorted(registered_backends().items()):
+        try:
+            backend, _ = load_backend(name)
+        except BackendError as exc:
+            infos.append(BackendInfo(entry, error=str(exc)))
+            continue
+        problems = missing_methods(backend)
+        caps = getattr(backend, "capabilities", None)
+        values = (
+            tuple(sorted(getattr(c, "value", str(c)) for c in caps))
+            if isinstance(caps, (set, frozenset))
+            else ()
+        )
+        infos.append(
+            BackendInfo(
+                entry,
+                capabilities=values,
+                error="; ".join(problems) or None,
+                warnings=tuple(name_warnings(name, backend)),
+            )
+        )
+    return infos, registry_warnings()
+
+
+__all__ = [
+    "ENTRY_POINT_GROUP",
+    "BackendEntry",
+    "BackendError",
+    "BackendInfo",
+    "BackendLoadError",
+    "InvalidBackendError",
+    "RegistryWarning",
+    "UnknownBackendError",
+    "available_backends",
+    "describe_backends",
+    "get_backend",
+    "load_backend",
+    "registered_backends",
+    "registry_warnings",
+]

@@ -32,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 from railmdo.adapters.exudyn_backend import ExudynBackend
 from railmdo.vehiclemodels.layout import Layout, build_layout
+from railmdo.vehiclemodels.port import MassMatrixBackend
 from railmdo.vehiclemodels.vehicle import Vehicle
 
 #: Relative tolerance of the cross-check (round-off level: both sides are closed-form).
@@ -229,9 +230,10 @@ def check_configuration(
     vehicle: Vehicle,
     configuration: np.ndarray,
     label: str = "",
-    backend: ExudynBackend | None = None,
+    backend: MassMatrixBackend | None = None,
 ) -> ConfigurationCheck:
-    """Compare Exudyn's and Pinocchio's mass matrices and Pinocchio's CoM at one configuration."""
+    """Compare a backend's (Exudyn's by default) and Pinocchio's mass matrices and Pinocchio's
+    CoM at one configuration."""
     backend = ExudynBackend() if backend is None else backend
     cfg = np.asarray(configuration, float)
     M_exu = backend.mass_matrix(vehicle, cfg).M
@@ -343,9 +345,13 @@ def random_configuration(n_bodies: int = 7, seed: int = 0) -> np.ndarray:
 
 
 def inertia_report(
-    vehicle: Vehicle, configuration: np.ndarray | None = None, seed: int = 0
+    vehicle: Vehicle,
+    configuration: np.ndarray | None = None,
+    seed: int = 0,
+    backend: MassMatrixBackend | None = None,
 ) -> InertiaReport:
-    """Cross-check a vehicle's inertias between Exudyn, Pinocchio and the vehicle data.
+    """Cross-check a vehicle's inertias between a backend (Exudyn by default), Pinocchio and the
+    vehicle data.
 
     Parameters
     ----------
@@ -356,6 +362,8 @@ def inertia_report(
         zero angles the velocity map is the identity and would go untested.
     seed : int
         Seed of the random configuration.
+    backend : optional
+        Any backend with the mass_matrix capability; the Exudyn backend if omitted.
 
     Returns
     -------
@@ -364,7 +372,7 @@ def inertia_report(
     """
     layout = build_layout(vehicle)
     n = len(layout.bodies)
-    backend = ExudynBackend()
+    backend = ExudynBackend() if backend is None else backend
     if configuration is None:
         configs = [("random", random_configuration(n, seed))]
     else:

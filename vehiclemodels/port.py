@@ -1,9 +1,16 @@
 """The backend port: what the vehicle models ask of a multibody engine.
 
-A backend is any object with a ``name``, a set of ``capabilities`` and the methods those
-capabilities name. The models in :mod:`railmdo.vehiclemodels` call only this protocol;
-engines live in :mod:`railmdo.adapters`. A backend builds a fresh engine session per call (or
-per worker process) and never shares one across processes.
+A backend is any object with a ``name`` (a non-empty string, the name it is registered under),
+a ``capabilities`` frozenset of :class:`Capability` and **only the methods those capabilities
+name** (:data:`CAPABILITY_METHODS`): a plain class with ``name``, ``capabilities =
+frozenset({Capability.LATERAL})`` and ``lateral_matrices`` is a complete backend. Subclassing
+:class:`BackendBase` is optional; it makes every method you do not override raise a
+:class:`CapabilityError` that names the backend and what it offers.
+
+The models in :mod:`railmdo.vehiclemodels` call only this protocol; engines live in
+:mod:`railmdo.adapters`. A backend builds a fresh engine session per call (or per worker
+process) and never shares one across processes. ``docs/backends.md`` is the full guide (units,
+signs, coordinate order, the conformance suite).
 """
 
 from __future__ import annotations
@@ -35,8 +42,16 @@ class LateralMatrices:
 
     ``K(V) = K0 + K_creep`` and ``C(V) = C0 + C_creep / V + V C_gyro``: the creep stiffness does
     not depend on speed, the creep damping goes with 1/V and the wheelset spin gyroscopic
-    coupling with V. Units: M in kg and kg m^2, K in N/m, N/rad, N m/m, N m/rad; C likewise per
-    m/s or rad/s. ``coordinates`` label the 17 coordinates (y in m, roll and yaw in rad).
+    coupling with V. ``K0`` and ``C0`` hold the suspension alone (no wheel-rail forces). Units:
+    M in kg and kg m^2, K in N/m, N/rad, N m/m, N m/rad; C likewise per m/s or rad/s;
+    ``C_creep`` in those units times m/s, ``C_gyro`` divided by m/s.
+
+    Signs: the generalized force on the coordinates is ``-(K(V) q + C(V) q')``. ``coordinates``
+    must equal :func:`railmdo.vehiclemodels.layout.lateral_labels` in that order: y (m, positive
+    to the left of the running direction), roll about x (rad, right-handed about the forward
+    axis) and yaw about z (rad, right-handed about the upward axis) of each body, bodies
+    car body, front and rear bogie, wheelsets front to rear. ``backend`` is the producing
+    backend's ``name``.
     """
 
     coordinates: tuple[str, ...]
@@ -82,32 +97,88 @@ class MassMatrix:
     backend: str = ""
 
 
+#: The method each capability requires. A backend implements the methods of the capabilities
+#: it declares, and no others are needed.
+CAPABILITY_METHODS: dict[Capability, str] = {
+    Capability.LATERAL: "lateral_matrices",
+    Capability.VERTICAL: "vertical_matrices",
+    Capability.CURVING: "simulate_curving",
+    Capability.MASS_MATRIX: "mass_matrix",
+}
+
+
 @runtime_checkable
 class Backend(Protocol):
-    """The port every engine adapter implements.
+    """The port every engine adapter implements: a name, capabilities, and per capability its
+    method (see the ``*Backend`` protocols below and :data:`CAPABILITY_METHODS`).
 
-    A backend answers only what its ``capabilities`` name; for the rest it raises
-    :class:`CapabilityError` (:class:`BackendBase` does that for you).
+    ``isinstance(obj, Backend)`` checks only ``name`` and ``capabilities``; use
+    :func:`missing_methods` for the methods the declared capabilities require. A backend
+    answers only what its ``capabilities`` name; for the rest it raises
+    :class:`CapabilityError` or lacks the method (:class:`BackendBase` raises for you).
     """
 
     name: str
     capabilities: frozenset[Capability]
 
+
+class LateralBackend(Backend, Protocol):
+    """A backend with :attr:`Capability.LATERAL`."""
+
     def lateral_matrices(self, vehicle: Vehicle) -> LateralMatrices:
-        """M, K0, C0 and the speed-dependent creep parts of the 17-DOF lateral model."""
+        """M, K0, C0 and the speed-dependent creep parts of the 17-DOF lateral model, in the
+        coordinates and order of :func:`railmdo.vehiclemodels.layout.lateral_labels` (SI)."""
         ...
+
+
+class VerticalBackend(Backend, Protocol):
+    """A backend with :attr:`Capability.VERTICAL`."""
 
     def vertical_matrices(self, vehicle: Vehicle) -> Any:
         """M, K, C of the 36-DOF ride model and its track-input matrices."""
         ...
 
+
+class CurvingBackend(Backend, Protocol):
+    """A backend with :attr:`Capability.CURVING`."""
+
     def simulate_curving(self, vehicle: Vehicle, track: Any, speed: float, options: Any) -> Any:
         """Time history of the 21 curving coordinates and the wheel-rail forces."""
         ...
 
+
+class MassMatrixBackend(Backend, Protocol):
+    """A backend with :attr:`Capability.MASS_MATRIX`."""
+
     def mass_matrix(self, vehicle: Vehicle, configuration: np.ndarray | None = None) -> MassMatrix:
-        """The rigid-body mass matrix of the seven bodies at ``configuration`` (7 x 6)."""
+        """The rigid-body mass matrix of the seven bodies at ``configuration`` (7 x 6: per body
+        the CoG displacement in m and Tait-Bryan xyz angles in rad; zero if omitted)."""
         ...
+
+
+def missing_methods(backend: object) -> list[str]:
+    """Problems with ``backend``'s shape: empty when it has a non-empty string ``name``, a
+    frozenset of :class:`Capability` and a callable method for each declared capability.
+
+    Each message names the attribute or method at fault, e.g.
+    ``"declares 'lateral' but has no method lateral_matrices(vehicle)"``.
+    """
+    problems = []
+    name = getattr(backend, "name", None)
+    if not isinstance(name, str) or not name:
+        problems.append(f"name must be a non-empty string (got {name!r})")
+    caps = getattr(backend, "capabilities", None)
+    if not isinstance(caps, frozenset) or not all(isinstance(c, Capability) for c in caps):
+        problems.append(
+            f"capabilities must be a frozenset of railmdo.vehiclemodels.port.Capability "
+            f"(got {caps!r})"
+        )
+        return problems
+    for cap in sorted(caps, key=lambda c: c.value):
+        method = CAPABILITY_METHODS[cap]
+        if not callable(getattr(backend, method, None)):
+            problems.append(f"declares {cap.value!r} but has no method {method}()")
+    return problems
 
 
 class BackendBase:

@@ -3,8 +3,9 @@
 One module per command group; each has ``add_parser(subparsers)`` and ``run(args) -> int``.
 
 ``railmdo stability``: critical speed of a vehicle with its critical mode and a root-locus plot.
-``railmdo inertia``: Pinocchio cross-check of the Exudyn mass matrix (the inertia report).
-``railmdo check``: both checks on one vehicle; exits non-zero when a check fails.
+``railmdo inertia``: Pinocchio cross-check of a backend's mass matrix (the inertia report).
+``railmdo check``: the conformance suite on a backend; exits non-zero when a check fails.
+``railmdo backends``: the registered backends, their distributions and capabilities.
 """
 
 from __future__ import annotations
@@ -13,16 +14,24 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from railmdo.mdo.rail.cli import checks, stability
+from railmdo.adapters import BackendError
+from railmdo.mdo.rail.cli import backends, checks, stability
 from railmdo.mdo.rail.cli.common import CliError
+from railmdo.vehiclemodels.port import CapabilityError
 from railmdo.vehiclemodels.stability import StabilityInputError
 from railmdo.vehiclemodels.vehicle import VehicleError
 
 #: The command modules, in the order ``railmdo --help`` lists them.
-COMMANDS = (stability, checks)
+COMMANDS = (stability, checks, backends)
 
 #: Exceptions that are user errors: one line on stderr, exit status 2, no traceback.
-USER_ERRORS: tuple[type[BaseException], ...] = (VehicleError, StabilityInputError, CliError)
+USER_ERRORS: tuple[type[BaseException], ...] = (
+    VehicleError,
+    StabilityInputError,
+    CliError,
+    CapabilityError,  # a backend lacks what the command needs: names it and what it offers
+    BackendError,  # unknown name, an entry point that cannot load, an invalid backend
+)
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -1,0 +1,321 @@
+"""The conformance suite: what any backend, ours or a third party's, must pass.
+
+One module per capability, ``railmdo.adapters.conformance.<capability value>`` (``lateral``,
+``mass_matrix``, ``vertical``, ``curving``), each with ``check(backend, reference, vehicle) ->
+list[str]``: failure messages naming the quantity and, for matrices, the coordinate pair. The
+suite runs the module of every capability a backend declares on each of
+:func:`conformance_vehicles`, checks the shape of the backend (name, capabilities, methods)
+and its answers for what it does not declare, catches every exception into a finding, and
+collects everything into one :class:`ConformanceReport`. Three ways to run it::
+
+    railmdo check --backend NAME                            # command line, exit 1 on findings
+
+    from railmdo.adapters.conformance import conformance_report
+    report = conformance_report(MyBackend())                # or a registered name
+    print(report.format()); report.ok; report.findings
+
+    # in a test file of your own package (pytest collects it):
+    from railmdo.adapters.conformance import conformance_test
+    test_my_backend_conforms = conformance_test(MyBackend)  # class, factory, object or name
+
+Tolerances: :data:`MATRIX_TOLERANCE` and :data:`EIGENVALUE_TOLERANCE` (justified where they
+are defined, in :mod:`railmdo.adapters.conformance.compare`).
+"""
+
+from __future__ import annotations
+
+import json
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import import_module
+from pathlib import Path
+
+from railmdo.adapters.conformance.compare import (
+    CHECK_SPEEDS,
+    EIGENVALUE_TOLERANCE,
+    MATRIX_TOLERANCE,
+)
+from railmdo.vehiclemodels.port import (
+    CAPABILITY_METHODS,
+    Backend,
+    Capability,
+    CapabilityError,
+    missing_methods,
+)
+from railmdo.vehiclemodels.vehicle import PRESETS, Vehicle, load_vehicle
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One thing wrong: the check it came from (``"protocol"``, ``"registry"``, a capability
+    value, ``"undeclared"``), the vehicles it was seen on, and the message."""
+
+    check: str
+    message: str
+    vehicles: tuple[str, ...] = ()
+
+    def __str__(self) -> str:
+        where = f" [{', '.join(self.vehicles)}]" if self.vehicles else ""
+        return f"{self.check}{where}: {self.message}"
+
+
+@dataclass(frozen=True)
+class ConformanceReport:
+    """The outcome of the suite on one backend.
+
+    Attributes
+    ----------
+    backend : the backend's name (or the registered name asked for).
+    capabilities : the declared capability values.
+    findings : everything wrong, in the order found; empty when the backend conforms.
+    checked : what was run, e.g. ``"lateral [manchester, he_mcphee_2005, perturbed]"``.
+    matrix_tolerance, eigenvalue_tolerance : the tolerances applied (relative, scaled).
+    """
+
+    backend: str
+    capabilities: tuple[str, ...]
+    findings: tuple[Finding, ...]
+    checked: tuple[str, ...]
+    matrix_tolerance: float = MATRIX_TOLERANCE
+    eigenvalue_tolerance: float = EIGENVALUE_TOLERANCE
+
+    @property
+    def ok(self) -> bool:
+        """Whether the backend conforms (no findings)."""
+        return not self.findings
+
+    def format(self) -> str:
+        """A readable report: verdict, what was checked, each finding on its own line."""
+        verdict = "conforms" if self.ok else f"FAILS ({len(self.findings)} findings)"
+        lines = [
+            f"backend {self.backend!r} {verdict}; capabilities: "
+            f"{', '.join(self.capabilities) or 'none'}",
+            f"tolerances: matrix entries {self.matrix_tolerance:g} (scaled), eigenvalues "
+            f"{self.eigenvalue_tolerance:g} (relative)",
+            "checked: " + ("; ".join(self.checked) or "nothing"),
+        ]
+        lines += [f"- {f}" for f in self.findings]
+        return "\n".join(lines)
+
+    def summary(self) -> str:
+        """The same as :meth:`format`."""
+        return self.format()
+
+    def to_json_dict(self) -> dict:
+        """Plain data for ``--json``."""
+        return {
+            "backend": self.backend,
+            "capabilities": list(self.capabilities),
+            "ok": self.ok,
+            "checked": list(self.checked),
+            "findings": [
+                {"check": f.check, "vehicles": list(f.vehicles), "message": f.message}
+                for f in self.findings
+            ],
+            "matrix_tolerance": self.matrix_tolerance,
+            "eigenvalue_tolerance": self.eigenvalue_tolerance,
+        }
+
+    def to_json(self, path: str | Path) -> None:
+        """Write :meth:`to_json_dict` to ``path``."""
+        Path(path).write_text(json.dumps(self.to_json_dict(), indent=2))
+
+
+def conformance_vehicles() -> dict[str, Vehicle]:
+    """The vehicles every backend is checked on: both presets and a perturbed one that
+    exercises what the presets leave at zero (products of inertia, explicit contact angle
+    parameter, longitudinal secondary damping, primary lateral damping, a raised secondary
+    suspension)."""
+    vehicles = {preset: load_vehicle(preset) for preset in PRESETS}
+    vehicles["perturbed"] = vehicles["manchester"].replace(
+        **{
+            "carbody.Ixz": 2.0e4,
+            "bogie_frame.Ixz": 100.0,
+            "bogie_frame.Ixy": 30.0,
+            "geometry.secondary_spring_height": 1.0,
+            "wheel_rail.contact_angle_parameter": 8.0,
+            "secondary.cx": 5.0e3,
+            "primary.cy": 4.0e3,
+        }
+    )
+    return vehicles
+
+
+def _raised(exc: BaseException) -> str:
+    """``"RuntimeError in lateral_matrices (acme.py:42): message"``: what and where."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    where = f" in {frames[-1].name} ({Path(frames[-1].filename).name}:{frames[-1].lineno})"
+    return f"{type(exc).__name__}{where if frames else ''}: {exc}"
+
+
+def _undeclared(backend: Backend, vehicle: Vehicle) -> list[str]:
+    """A capability not declared must be refused with a CapabilityError naming the backend."""
+    calls: dict[Capability, Callable[[], object]] = {
+        Capability.LATERAL: lambda: backend.lateral_matrices(vehicle),
+        Capability.VERTICAL: lambda: backend.vertical_matrices(vehicle),
+        Capability.CURVING: lambda: backend.simulate_curving(vehicle, None, 30.0, None),
+        Capability.MASS_MATRIX: lambda: backend.mass_matrix(vehicle),
+    }
+    problems = []
+    for cap, call in calls.items():
+        method = CAPABILITY_METHODS[cap]
+        if cap in backend.capabilities or not callable(getattr(backend, method, None)):
+            continue  # not having the method of an undeclared capability is fine
+        try:
+            call()
+        except CapabilityError as exc:
+            if backend.name not in str(exc):
+                problems.append(f"{method}: the CapabilityError does not name the backend: {exc}")
+        except Exception as exc:  # noqa: BLE001 - any other error is the failure we report
+            problems.append(
+                f"{method} (capability {cap.value!r} not declared) raised {_raised(exc)} "
+                f"instead of CapabilityError"
+            )
+        else:
+            problems.append(f"{method}: capability {cap.value!r} is not declared, yet it answered")
+    return problems
+
+
+def _registry_findings(backend: object, registered_as: str | None) -> list[str]:
+    from railmdo.adapters import _BUILTIN, name_warnings, registry_warnings
+
+    name = getattr(backend, "name", None)
+    problems = []
+    if registered_as is not None:
+        problems += name_warnings(registered_as, backend)
+        problems += [w for w in registry_warnings() if f"{registered_as!r}" in w]
+    if isinstance(name, str) and name in _BUILTIN:
+        cls = type(backend)
+        if f"{cls.__module__}:{cls.__qualname__}" != _BUILTIN[name]:
+            problems.append(
+                f"name {name!r} is a built-in backend's: registered under it, this backend "
+                f"would never be found (the built-in wins); choose another name"
+            )
+    return problems
+
+
+def conformance_report(
+    backend: Backend | str,
+    reference: Backend | None = None,
+    vehicles: dict[str, Vehicle] | None = None,
+) -> ConformanceReport:
+    """Run the whole suite on ``backend`` (an object, or a registered name to load); never
+    raises for anything the backend does: every failure is a finding.
+
+    Parameters
+    ----------
+    backend : the backend object, or its registered name (then the registry is checked too:
+        loading errors, a name that differs from the registered one, an ignored entry point).
+    reference : what to compare with; the built-in ``reference`` backend by default.
+    vehicles : name -> vehicle; :func:`conformance_vehicles` by default.
+    """
+    from railmdo.adapters import BackendError, load_backend
+    from railmdo.adapters.reference import ReferenceBackend
+
+    registered_as = None
+    if isinstance(backend, str):
+        registered_as = backend
+        try:
+            backend, _ = load_backend(backend)
+        except BackendError as exc:
+            return ConformanceReport(registered_as, (), (Finding("registry", str(exc)),), ())
+    reference = ReferenceBackend() if reference is None else reference
+    vehicles = conformance_vehicles() if vehicles is None else vehicles
+    name = getattr(backend, "name", None)
+    label = name if isinstance(name, str) and name else (registered_as or repr(backend))
+    findings = [Finding("protocol", p) for p in missing_methods(backend)]
+    findings += [Finding("registry", p) for p in _registry_findings(backend, registered_as)]
+    caps = getattr(backend, "capabilities", None)
+    if not isinstance(caps, frozenset) or not all(isinstance(c, Capability) for c in caps):
+        return ConformanceReport(label, (), tuple(findings), ("protocol",))
+    checked = ["protocol", "registry"]
+    seen: dict[tuple[str, str], list[str]] = {}  # (check, message) -> vehicles
+
+    def note(check: str, message: str, vehicle: str) -> None:
+        seen.setdefault((check, message), []).append(vehicle)
+
+    for vehicle_name, vehicle in vehicles.items():
+        try:
+            for message in _undeclared(backend, vehicle):
+                note("undeclared", message, vehicle_name)
+        except Exception as exc:  # noqa: BLE001 - a finding, never a crash
+            note("undeclared", f"the check crashed: {_raised(exc)}", vehicle_name)
+    checked.append("undeclared capabilities")
+    for cap in sorted(caps, key=lambda c: c.value):
+        method = CAPABILITY_METHODS[cap]
+        if not callable(getattr(backend, method, None)):
+            continue  # already a protocol finding
+        try:
+            module = import_module(f"{__name__}.{cap.value}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__name__}.{cap.value}":
+                raise
+            findings.append(
+                Finding(
+                    cap.value,
+                    f"declared, but this railmdo has no conformance check for {cap.value!r} "
+                    f"(module {__name__}.{cap.value}): it cannot be verified",
+                )
+            )
+            continue
+        for vehicle_name, vehicle in vehicles.items():
+            try:
+                messages = module.check(backend, reference, vehicle)
+            except CapabilityError as exc:
+                messages = [f"declared, but {method} raised CapabilityError: {exc}"]
+            except NotImplementedError as exc:
+                messages = [f"declared, but {method} is not implemented: {_raised(exc)}"]
+            except Exception as exc:  # noqa: BLE001 - a finding, never a crash
+                messages = [f"raised {_raised(exc)}"]
+            for message in messages:
+                note(cap.value, message, vehicle_name)
+        checked.append(f"{cap.value} [{', '.join(vehicles)}]")
+    findings += [Finding(check, msg, tuple(v)) for (check, msg), v in seen.items()]
+    return ConformanceReport(
+        label,
+        tuple(sorted(c.value for c in caps)),
+        tuple(findings),
+        tuple(checked),
+    )
+
+
+def assert_conforms(backend: Backend | str, reference: Backend | None = None) -> None:
+    """Raise AssertionError with the formatted report unless ``backend`` conforms."""
+    report = conformance_report(backend, reference)
+    if not report.ok:
+        raise AssertionError(report.format())
+
+
+def conformance_test(backend: Callable[[], Backend] | Backend | str) -> Callable[[], None]:
+    """A pytest test function running the suite: assign it to a ``test_*`` name in a test
+    module and pytest collects it.
+
+    ``backend`` may be a class or factory (called with no arguments when the test runs), a
+    backend object, or a registered name (the registry is then checked too).
+    """
+
+    def test_backend_conforms() -> None:
+        target = backend
+        if callable(target) and not isinstance(target, str) and not _is_backend(target):
+            target = target()
+        assert_conforms(target)
+
+    return test_backend_conforms
+
+
+def _is_backend(obj: object) -> bool:
+    return not isinstance(obj, type) and isinstance(obj, Backend)
+
+
+__all__ = [
+    "CHECK_SPEEDS",
+    "EIGENVALUE_TOLERANCE",
+    "MATRIX_TOLERANCE",
+    "ConformanceReport",
+    "Finding",
+    "assert_conforms",
+    "conformance_report",
+    "conformance_test",
+    "conformance_vehicles",
+]

@@ -1,0 +1,52 @@
+"""``railmdo backends``: every registered backend, where it comes from and what it offers."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "backends", help="list the backends: distribution, version, capabilities, warnings"
+    )
+    p.add_argument("--json", action="store_true", help="print a machine-readable list")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from railmdo.adapters import describe_backends
+
+    infos, ignored = describe_backends()
+    if args.json:
+        rows = [
+            {
+                "name": i.entry.name,
+                "entry_point": i.entry.value,
+                "distribution": i.entry.distribution,
+                "version": i.entry.version,
+                "capabilities": None if i.capabilities is None else list(i.capabilities),
+                "error": i.error,
+                "warnings": list(i.warnings),
+            }
+            for i in infos
+        ]
+        print(json.dumps({"backends": rows, "warnings": ignored}, indent=2))
+        return 0
+    table = [("name", "distribution", "capabilities", "entry point")]
+    for i in infos:
+        caps = "(cannot load)" if i.capabilities is None else ", ".join(i.capabilities) or "none"
+        dist = f"{i.entry.distribution} {i.entry.version}"
+        table.append((i.entry.name, dist, caps, i.entry.value))
+    widths = [max(len(row[k]) for row in table) for k in range(3)]
+    for row in table:
+        cells = [cell.ljust(w) for cell, w in zip(row[:3], widths, strict=True)]
+        print("  ".join([*cells, row[3]]))
+    for i in infos:
+        if i.error:
+            print(f"error: backend {i.entry.name!r}: {i.error}")
+        for w in i.warnings:
+            print(f"warning: {w}")
+    for w in ignored:
+        print(f"warning: {w}")
+    return 0
