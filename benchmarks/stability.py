@@ -5,14 +5,15 @@ speed grid, Brent refinement of V_c. "V_c only" brackets the grid with eigenvalu
 identifies the crossing mode at V_c (``StabilityOptions(track_modes=False)``): the path an
 optimizer needs. All cases run interleaved, round-robin, in one process on one core, so that the
 machine's bursts of noise hit them alike; the figures are medians, the ratios are of medians.
-Run: ``python benchmarks/stability.py [rounds]``.
+Run: ``python benchmarks/stability.py [rounds] [--backend NAME]``: NAME is any installed backend
+(default exudyn), timed against the reference backend.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import statistics
-import sys
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -29,10 +30,11 @@ from railmdo.vehiclemodels.stability import (  # noqa: E402
 from railmdo.vehiclemodels.vehicle import load_vehicle  # noqa: E402
 
 
-def main(rounds: int = 200) -> None:
+def main(rounds: int = 200, backend: str = "exudyn") -> None:
     vehicle = load_vehicle("he_mcphee_2005")
     full, fast = StabilityOptions(), StabilityOptions(track_modes=False)
-    backends = {name: get_backend(name) for name in ("exudyn", "reference")}
+    names = list(dict.fromkeys((backend, "reference")))
+    backends = {name: get_backend(name) for name in names}
     matrices = {name: b.lateral_matrices(vehicle) for name, b in backends.items()}
     a = StateMatrixFactory(matrices["reference"])(60.0)
     cases = {
@@ -58,21 +60,31 @@ def main(rounds: int = 200) -> None:
         f"grid {full.n_speeds} speeds {full.speed_min:g}-{full.speed_max:g} m/s, V_c tolerance "
         f"{full.speed_tolerance} m/s; medians of {rounds} interleaved rounds, one core\n"
     )
-    print(f"{'case':<34} {'median':>10} {'/ eig':>8}")
+    width = max(len(k) for k in med) + 2
+    print(f"{'case':<{width}} {'median':>10} {'/ eig':>8}")
     for key, value in med.items():
-        print(f"{key:<34} {value:>7.3f} ms {value / floor:>8.1f}")
+        print(f"{key:<{width}} {value:>7.3f} ms {value / floor:>8.1f}")
     for name in backends:
-        vc = critical_speed(vehicle, backends[name], full).critical_speed
-        print(f"V_c ({name}): {vc:.3f} m/s")
-    ex, ref = med["exudyn: total, tracked"], med["reference: total, tracked"]
-    print(f"\nexudyn / reference, tracked total: {ex / ref:.2f}")
-    for label in ("tracked", "V_c only"):
-        t = med[f"exudyn: total, {label}"]
-        print(
-            f"target <= 10 ms per design with exudyn ({label}): "
-            f"{'met' if t <= 10 else 'NOT met'} ({t:.2f} ms)"
-        )
+        result = critical_speed(vehicle, backends[name], full)
+        print(f"V_c ({name}): {result.critical_speed:.3f} m/s, {result.critical_mode}")
+    if backend != "reference":
+        for label in ("build + linearize", "total, tracked", "total, V_c only"):
+            ratio = med[f"{backend}: {label}"] / med[f"reference: {label}"]
+            print(f"{backend} / reference, {label}: {ratio:.2f}")
+    if backend == "exudyn":
+        for label in ("tracked", "V_c only"):
+            t = med[f"exudyn: total, {label}"]
+            print(
+                f"target <= 10 ms per design with exudyn ({label}): "
+                f"{'met' if t <= 10 else 'NOT met'} ({t:.2f} ms)"
+            )
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 200)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("rounds", nargs="?", type=int, default=200, help="rounds (default 200)")
+    parser.add_argument(
+        "--backend", default="exudyn", help="any installed backend (default exudyn)"
+    )
+    args = parser.parse_args()
+    main(args.rounds, args.backend)

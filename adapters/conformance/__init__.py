@@ -25,6 +25,7 @@ are defined, in :mod:`railmdo.adapters.conformance.compare`).
 from __future__ import annotations
 
 import json
+import re
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -54,10 +55,18 @@ class Finding:
     check: str
     message: str
     vehicles: tuple[str, ...] = ()
+    #: whether the message's figures are those of the first vehicle only (the same finding
+    #: with other figures on the others)
+    figures_of_first: bool = False
 
     def __str__(self) -> str:
-        where = f" [{', '.join(self.vehicles)}]" if self.vehicles else ""
-        return f"{self.check}{where}: {self.message}"
+        if not self.vehicles:
+            return f"{self.check}: {self.message}"
+        if self.figures_of_first and len(self.vehicles) > 1:
+            where = f"{self.vehicles[0]}; also {', '.join(self.vehicles[1:])}"
+        else:
+            where = ", ".join(self.vehicles)
+        return f"{self.check} [{where}]: {self.message}"
 
 
 @dataclass(frozen=True)
@@ -87,7 +96,8 @@ class ConformanceReport:
 
     def format(self) -> str:
         """A readable report: verdict, what was checked, each finding on its own line."""
-        verdict = "conforms" if self.ok else f"FAILS ({len(self.findings)} findings)"
+        n = len(self.findings)
+        verdict = "conforms" if self.ok else f"FAILS ({n} finding{'s' if n > 1 else ''})"
         lines = [
             f"backend {self.backend!r} {verdict}; capabilities: "
             f"{', '.join(self.capabilities) or 'none'}",
@@ -110,7 +120,12 @@ class ConformanceReport:
             "ok": self.ok,
             "checked": list(self.checked),
             "findings": [
-                {"check": f.check, "vehicles": list(f.vehicles), "message": f.message}
+                {
+                    "check": f.check,
+                    "vehicles": list(f.vehicles),
+                    "message": f.message,
+                    "figures_of_first": f.figures_of_first,
+                }
                 for f in self.findings
             ],
             "matrix_tolerance": self.matrix_tolerance,
@@ -140,6 +155,10 @@ def conformance_vehicles() -> dict[str, Vehicle]:
         }
     )
     return vehicles
+
+
+#: A figure in a message (not a digit of a name such as wheelset1 or 'random 2').
+_FIGURE = re.compile(r"(?<![\w'])[-+]?\d+(\.\d*)?(e[-+]?\d+)?(?![\w'])")
 
 
 def _raised(exc: BaseException) -> str:
@@ -230,10 +249,14 @@ def conformance_report(
     if not isinstance(caps, frozenset) or not all(isinstance(c, Capability) for c in caps):
         return ConformanceReport(label, (), tuple(findings), ("protocol",))
     checked = ["protocol", "registry"]
-    seen: dict[tuple[str, str], list[str]] = {}  # (check, message) -> vehicles
+    # the same finding on several vehicles, figures aside, is reported once
+    seen: dict[tuple[str, str], tuple[str, list[str], list[bool]]] = {}
 
     def note(check: str, message: str, vehicle: str) -> None:
-        seen.setdefault((check, message), []).append(vehicle)
+        key = (check, _FIGURE.sub("#", message))
+        first, where, same = seen.setdefault(key, (message, [], []))
+        where.append(vehicle)
+        same.append(message == first)
 
     for vehicle_name, vehicle in vehicles.items():
         try:
@@ -271,7 +294,10 @@ def conformance_report(
             for message in messages:
                 note(cap.value, message, vehicle_name)
         checked.append(f"{cap.value} [{', '.join(vehicles)}]")
-    findings += [Finding(check, msg, tuple(v)) for (check, msg), v in seen.items()]
+    findings += [
+        Finding(check, first, tuple(where), not all(same))
+        for (check, _), (first, where, same) in seen.items()
+    ]
     return ConformanceReport(
         label,
         tuple(sorted(c.value for c in caps)),

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 from railmdo.adapters import available_backends, get_backend
-from railmdo.adapters.testing import EIGENVALUE_TOLERANCE, assert_conforms, eigenvalue_difference
+from railmdo.adapters.testing import assert_conforms, eigenvalue_difference
 from railmdo.vehiclemodels.stability import critical_speed
 from railmdo.vehiclemodels.vehicle import PRESETS, load_vehicle
 from scipy.optimize import linear_sum_assignment
@@ -22,7 +22,9 @@ def test_exudyn_and_reference_eigenvalues_agree(preset):
         get_backend("reference").lateral_matrices(v),
     )
     speeds = (15.0, 50.0, 83.0, 140.0)
-    assert eigenvalue_difference(ex, ref, speeds) <= EIGENVALUE_TOLERANCE
+    # two exact assemblies of the same equations: round-off only (about 1e-14 measured), far
+    # below the suite's tolerance, which must also admit finite-difference engines
+    assert eigenvalue_difference(ex, ref, speeds) <= 1e-8
 
 
 @pytest.mark.parametrize("preset", PRESETS)

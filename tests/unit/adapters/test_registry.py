@@ -4,7 +4,16 @@ import sys
 import textwrap
 
 import pytest
-from railmdo.adapters import ENTRY_POINT_GROUP, UnknownBackendError, available_backends, get_backend
+from railmdo.adapters import (
+    ENTRY_POINT_GROUP,
+    BackendLoadError,
+    InvalidBackendError,
+    RegistryWarning,
+    UnknownBackendError,
+    available_backends,
+    get_backend,
+    registry_warnings,
+)
 from railmdo.vehiclemodels.port import Capability, CapabilityError
 
 
@@ -43,3 +52,183 @@ def test_third_party_backend_through_entry_point(tmp_path, monkeypatch):
     with pytest.raises(CapabilityError, match="'acme' cannot compute 'lateral'"):
         backend.lateral_matrices(load_vehicle("manchester"))
     sys.modules.pop("acme_backend", None)
+
+
+def _distribution(root, name: str, entry_points: dict[str, str], modules: dict[str, str]):
+    """A minimal installed distribution in folder ``root``: modules and a dist-info."""
+    for module, code in modules.items():
+        (root / f"{module}.py").write_text(textwrap.dedent(code))
+    dist = root / f"{name.replace('-', '_')}-2.0.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 2.0\n")
+    lines = "".join(f"{k} = {v}\n" for k, v in entry_points.items())
+    (dist / "entry_points.txt").write_text(f"[{ENTRY_POINT_GROUP}]\n{lines}")
+
+
+PLAIN = """
+    import dataclasses
+    from railmdo.adapters.reference import ReferenceBackend
+    from railmdo.vehiclemodels.port import BackendBase, Capability
+
+    class Plain:
+        name = "plain"
+        capabilities = frozenset({Capability.LATERAL})
+
+        def lateral_matrices(self, vehicle):
+            m = ReferenceBackend().lateral_matrices(vehicle)
+            return dataclasses.replace(m, backend=self.name)
+
+    class MissingMassMatrix(Plain):
+        name = "missing"
+        capabilities = frozenset({Capability.LATERAL, Capability.MASS_MATRIX})
+
+    class Renamed(Plain):
+        name = "other_name"
+
+    class Shadow(Plain):
+        name = "reference"
+
+    class MassOnly(BackendBase):
+        name = "massonly"
+        capabilities = frozenset({Capability.MASS_MATRIX})
+
+    def broken_factory():
+        raise RuntimeError("licence server not reachable")
+"""
+
+
+@pytest.fixture
+def third_party(tmp_path, monkeypatch):
+    _distribution(
+        tmp_path,
+        "acme-rail",
+        {
+            "plain": "acme_rail:Plain",
+            "missing": "acme_rail:MissingMassMatrix",
+            "renamed": "acme_rail:Renamed",
+            "reference": "acme_rail:Shadow",
+            "broken_import": "acme_missing_module:Backend",
+            "broken_attr": "acme_rail:NoSuchClass",
+            "broken_factory": "acme_rail:broken_factory",
+            "massonly": "acme_rail:MassOnly",
+        },
+        {"acme_rail": PLAIN},
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield tmp_path
+    sys.modules.pop("acme_rail", None)
+
+
+def test_plain_class_with_only_lateral_matrices_is_a_backend(third_party):
+    from railmdo.adapters.conformance import conformance_report
+    from railmdo.vehiclemodels.stability import StabilityOptions, critical_speed
+    from railmdo.vehiclemodels.vehicle import load_vehicle
+
+    backend = get_backend("plain")
+    assert type(backend).__name__ == "Plain" and not hasattr(backend, "mass_matrix")
+    result = critical_speed(
+        load_vehicle("manchester"), backend, StabilityOptions(60.0, 100.0, track_modes=False)
+    )
+    assert result.backend == "plain"
+    assert conformance_report(backend).ok
+
+
+def test_missing_method_of_a_declared_capability_is_named(third_party):
+    with pytest.raises(InvalidBackendError) as info:
+        get_backend("missing")
+    message = str(info.value)
+    assert "declares 'mass_matrix' but has no method mass_matrix()" in message
+    assert "distribution acme-rail 2.0" in message
+
+
+@pytest.mark.parametrize(
+    ("name", "cause"),
+    [
+        ("broken_import", "ModuleNotFoundError: No module named 'acme_missing_module'"),
+        ("broken_attr", "AttributeError: module 'acme_rail' has no attribute 'NoSuchClass'"),
+        ("broken_factory", "raised RuntimeError: licence server not reachable"),
+    ],
+)
+def test_entry_point_that_cannot_load_names_it_and_its_distribution(third_party, name, cause):
+    with pytest.raises(BackendLoadError) as info:
+        get_backend(name)
+    message = str(info.value)
+    assert f"entry point '{name} = " in message and "distribution acme-rail 2.0" in message
+    assert cause in message
+
+
+def test_shadowing_a_builtin_is_ignored_and_reported(third_party):
+    assert type(get_backend("reference")).__module__ == "railmdo.adapters.reference"
+    warnings = registry_warnings()
+    assert any(
+        "entry point 'reference = acme_rail:Shadow'" in w
+        and "acme-rail 2.0 shadows the built-in backend 'reference'" in w
+        for w in warnings
+    ), warnings
+    from railmdo.adapters.conformance import conformance_report
+
+    report = conformance_report("reference")
+    assert not report.ok and report.findings[0].check == "registry"
+    assert "shadows the built-in backend 'reference'" in report.findings[0].message
+
+
+def test_name_differing_from_registration_is_reported(third_party):
+    with pytest.warns(RegistryWarning, match="registered as 'renamed' calls itself 'other_name'"):
+        get_backend("renamed")
+    from railmdo.adapters.conformance import conformance_report
+
+    report = conformance_report("renamed")
+    assert [f.check for f in report.findings] == ["registry"]
+    assert "calls itself 'other_name'" in report.findings[0].message
+
+
+def test_load_error_is_a_report_finding_not_a_crash(third_party):
+    from railmdo.adapters.conformance import conformance_report
+
+    report = conformance_report("broken_attr")
+    assert not report.ok
+    assert "NoSuchClass" in report.format() and "acme-rail 2.0" in report.format()
+
+
+def _cli(env_path, *args):
+    import os
+    import subprocess
+
+    env = dict(os.environ, PYTHONPATH=str(env_path))
+    return subprocess.run(
+        [sys.executable, "-m", "railmdo.mdo.rail.cli", *args],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_cli_backends_lists_errors_and_warnings(third_party):
+    out = _cli(third_party, "backends")
+    assert out.returncode == 0, out.stderr
+    text = out.stdout
+    assert "plain" in text and "acme-rail 2.0" in text
+    assert "error: backend 'broken_attr':" in text and "NoSuchClass" in text
+    assert "warning: backend registered as 'renamed' calls itself 'other_name'" in text
+    assert "shadows the built-in backend 'reference'" in text
+    assert "error: backend 'missing':" in text and "no method mass_matrix()" in text
+
+
+def test_cli_errors_are_one_line_exit_2(third_party):
+    for args, expected in (
+        (("stability", "--backend", "broken_attr"), "entry point 'broken_attr = acme_rail:"),
+        (("inertia", "--backend", "plain"), "'plain' cannot compute 'mass_matrix' (it offers: "),
+        (
+            ("stability", "--backend", "massonly", "--no-plot"),
+            "backend 'massonly' cannot compute 'lateral' (it offers: mass_matrix)",
+        ),
+        (("check", "--backend", "missing"), None),
+    ):
+        out = _cli(third_party, *args)
+        if expected is None:  # the suite reports it: exit 1 with the finding
+            assert out.returncode == 1 and "no method mass_matrix()" in out.stdout, out
+            continue
+        assert out.returncode == 2, out
+        assert out.stderr.startswith("railmdo: error: ") and out.stderr.count("\n") == 1
+        assert expected in out.stderr

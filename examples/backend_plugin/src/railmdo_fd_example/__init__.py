@@ -60,11 +60,12 @@ def suspension_forces(layout: Layout, q: np.ndarray, qd: np.ndarray) -> np.ndarr
     n = len(layout.bodies)
     pos, vel = body_states(q, n), body_states(qd, n)
     out = np.zeros((n, 6))
+    rotations = [rotation(pos[body, 3:]) for body in range(n)]
     for e in layout.elements:
         points, velocities, arms = [], [], []
         for body in (e.body_a, e.body_b):
             centre = layout.bodies[body].position
-            arm = rotation(pos[body, 3:]) @ (e.point - centre)
+            arm = rotations[body] @ (e.point - centre)
             points.append(centre + pos[body, :3] + arm)
             velocities.append(vel[body, :3] + np.cross(vel[body, 3:], arm))
             arms.append(arm)

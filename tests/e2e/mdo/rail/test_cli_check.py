@@ -23,7 +23,7 @@ def test_check_reports_both_cross_checks(tmp_path):
     )
     assert out.returncode == 0, out.stderr
     result = json.loads(out.stdout)
-    assert result["passed"]
+    assert result["passed"] and result["conformance"]["ok"]
     assert result["inertia"]["mass_matrix_max_relative_difference"] < 1e-12
     assert result["inertia"]["total_mass_kg"] == 44482.0
     assert result["backends"]["max_relative_difference"] < 1e-8
