@@ -297,3 +297,55 @@ def test_every_finding_collected_in_one_report():
     report = conformance_report(Everything())
     assert {f.check for f in report.findings} >= {"lateral", "mass_matrix", "vertical"}
     assert report.format().count("\n- ") == len(report.findings)
+
+
+class SwappedLabels(ReferenceBackend):
+    """Matrices and labels in a consistent but different order (yaw before y on wheelsets)."""
+
+    name = "swapped_labels"
+
+    def lateral_matrices(self, vehicle):
+        m = super().lateral_matrices(vehicle)
+        order = list(range(17))
+        order[WHEELSET1_Y], order[WHEELSET1_YAW] = WHEELSET1_YAW, WHEELSET1_Y
+        fields = {f: getattr(m, f)[np.ix_(order, order)] for f in LATERAL_FIELDS}
+        labels = tuple(m.coordinates[i] for i in order)
+        return dataclasses.replace(m, coordinates=labels, **fields)
+
+
+LATERAL_FIELDS = ("M", "K0", "C0", "K_creep", "C_creep", "C_gyro")
+
+
+class IgnoresConfiguration(ExudynBackend):
+    """The mass matrix at zero, whatever configuration is asked for."""
+
+    name = "ignores_configuration"
+
+    def mass_matrix(self, vehicle, configuration=None):
+        mm = super().mass_matrix(vehicle)
+        return dataclasses.replace(mm, configuration=configuration)
+
+
+def test_coordinate_order_is_checked():
+    report = conformance_report(SwappedLabels())
+    assert not report.ok
+    assert (
+        "coordinates differ from lateral_labels(): position 9: 'wheelset1.yaw' instead of "
+        "'wheelset1.y'; position 10: 'wheelset1.y' instead of 'wheelset1.yaw'"
+    ) in _text(report)
+
+
+def test_mass_matrix_at_non_zero_configurations_is_checked():
+    report = conformance_report(IgnoresConfiguration())
+    text = _text(report)
+    assert "at configuration 'zero'" not in text  # right at zero ...
+    for label in ("'random 1'", "'random 2'", "'random 3'"):  # ... wrong elsewhere
+        assert f"at configuration {label}: M differs from Pinocchio" in text, report.format()
+
+
+def test_pytest_helper_fails_with_the_report():
+    from railmdo.adapters.conformance import conformance_test
+
+    conformance_test(ReferenceBackend)()  # a class: instantiated when the test runs
+    with pytest.raises(AssertionError, match=r"(?s)'dropped_gyro' FAILS.*C_gyro\[wheelset1"):
+        conformance_test(DroppedGyroscopic())()
