@@ -72,11 +72,11 @@ def coordinate_diagnosis(m: LateralMatrices, ref: LateralMatrices) -> list[str]:
     messages = []
     for i, label in enumerate(labels):
         if abs(np.log10(max(ratio[i], 1e-300))) > 0.5:
+            unit, guess = ("m", "mm") if label.endswith(".y") else ("rad", "degrees")
             messages.append(
                 f"coordinate {label}: its mass entry M[{label}, {label}] is {ratio[i] ** 2:.3g}"
                 f" times the reference's, as if the coordinate were in units {1 / ratio[i]:.3g}"
-                f" times smaller than {'m' if label.endswith('.y') else 'rad'} "
-                f"(mm instead of m?)"
+                f" times smaller than {unit} ({guess} instead of {unit}?)"
             )
     if messages:
         return messages

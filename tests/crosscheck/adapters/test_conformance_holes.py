@@ -43,6 +43,15 @@ class MillimetreCoordinate(ReferenceBackend):
         return _transformed(super().lateral_matrices(vehicle), scale)
 
 
+class DegreeCoordinate(ReferenceBackend):
+    name = "degree_coordinate"
+
+    def lateral_matrices(self, vehicle):
+        scale = np.ones(17)
+        scale[lateral_labels().index("bogie2.yaw")] = np.pi / 180  # yaw in degrees
+        return _transformed(super().lateral_matrices(vehicle), scale)
+
+
 class FlippedCoordinate(ReferenceBackend):
     name = "flipped_coordinate"
 
@@ -176,6 +185,11 @@ LATERAL_HOLES = {
         MillimetreCoordinate,
         ["coordinate wheelset1.y", "mm instead of m", "M[wheelset1.y, wheelset1.y]"],
         ["M", "K0", "C_creep"],
+    ),
+    "degrees": (
+        DegreeCoordinate,
+        ["coordinate bogie2.yaw", "degrees instead of rad", "M[bogie2.yaw, bogie2.yaw]"],
+        ["M", "K0"],
     ),
     "flipped sign": (
         FlippedCoordinate,
