@@ -1,7 +1,10 @@
 """Progress of long runs: generation k/N, evaluations, failures, best so far, ETA.
 
 In a terminal a single line is redrawn in place (a bar); otherwise (CI, log files) one plain
-line is printed per generation. Standard library only.
+line is printed per generation. Standard library only. A richer display (e.g. a ``rich`` live
+bar) plugs in as a *sink*: any object with ``generation(step, total, evaluations, failures,
+best, elapsed, eta)`` and ``message(text)`` methods given as the stream receives the numbers
+instead of text.
 """
 
 from __future__ import annotations
@@ -33,8 +36,11 @@ class Progress:
 
     def __init__(self, total: int, stream: TextIO | None = sys.stderr, live: bool | None = None):
         self.total = total
-        self.stream = stream
-        self.live = bool(stream is not None and (stream.isatty() if live is None else live))
+        self.sink = stream if callable(getattr(stream, "generation", None)) else None
+        self.stream = None if self.sink is not None else stream
+        self.live = bool(
+            self.stream is not None and (self.stream.isatty() if live is None else live)
+        )
         self.start = time.perf_counter()
         self.first_step: int | None = None
         self.lines: list[str] = []
@@ -52,6 +58,8 @@ class Progress:
             f"best {best_s}  elapsed {_fmt_time(elapsed)}  eta {_fmt_time(eta) if done else '?'}"
         )
         self.lines.append(text)
+        if self.sink is not None:
+            self.sink.generation(step, self.total, evaluations, failures, best, elapsed, eta)
         if self.stream is not None:
             if self.live:
                 width = 24
@@ -67,6 +75,8 @@ class Progress:
     def message(self, text: str) -> None:
         """A one-off line (e.g. the SQP polish result)."""
         self.lines.append(text)
+        if self.sink is not None:
+            self.sink.message(text)
         if self.stream is not None:
             self.stream.write(("\n" if self.live else "") + text + "\n")
             self.stream.flush()

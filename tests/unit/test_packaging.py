@@ -26,6 +26,7 @@ def test_every_source_package_is_installed_under_railmdo():
             rel = init.parent.relative_to(ROOT).parts
             found.add(".".join(("railmdo", *rel)))
     found.add("railmdo.vehiclemodels.data")  # package data only
+    found.add("railmdo.studies")  # the shipped study files (top-level studies/)
     assert found == declared, "pyproject's package list and the source folders differ"
 
 

@@ -4,7 +4,9 @@ One module per command group; each has ``add_parser(subparsers)`` and ``run(args
 
 ``railmdo stability``: critical speed of a vehicle with its critical mode and a root-locus plot.
 ``railmdo inertia``: Pinocchio cross-check of the Exudyn mass matrix (the inertia report).
-``railmdo check``: both checks on one vehicle; exits non-zero when a check fails.
+``railmdo check``: both checks on one vehicle (or ``railmdo check study.toml``: validate a study
+file and evaluate its nominal design); exits non-zero when a check fails.
+``railmdo run | init | resume | report``: the rail vehicle study (study files, run folders).
 """
 
 from __future__ import annotations
@@ -13,16 +15,22 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from railmdo.mdo.rail.cli import checks, stability
+from railmdo.mdo.rail.cli import checks, stability, study
 from railmdo.mdo.rail.cli.common import CliError
+from railmdo.mdo.rail.studyfile import StudyFileError
 from railmdo.vehiclemodels.stability import StabilityInputError
 from railmdo.vehiclemodels.vehicle import VehicleError
 
 #: The command modules, in the order ``railmdo --help`` lists them.
-COMMANDS = (stability, checks)
+COMMANDS = (stability, checks, study)
 
 #: Exceptions that are user errors: one line on stderr, exit status 2, no traceback.
-USER_ERRORS: tuple[type[BaseException], ...] = (VehicleError, StabilityInputError, CliError)
+USER_ERRORS: tuple[type[BaseException], ...] = (
+    VehicleError,
+    StabilityInputError,
+    CliError,
+    StudyFileError,
+)
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -16,11 +16,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     ):
         p = sub.add_parser(name, help=text)
         add_vehicle_options(p)
+        if with_backends:
+            p.add_argument("study", nargs="?", default=None, help="a study file to validate")
         p.add_argument("--json", action="store_true", help="print a machine-readable result")
         p.set_defaults(run=partial(run, with_backends=with_backends))
 
 
 def run(args: argparse.Namespace, with_backends: bool) -> int:
+    if getattr(args, "study", None) is not None:  # railmdo check study.toml
+        from railmdo.mdo.rail.cli.study import check_study
+
+        return check_study(args)
     from railmdo.adapters.pinocchio_check import inertia_report
 
     vehicle = vehicle_from_args(args)

@@ -1,0 +1,301 @@
+"""``railmdo run | init | resume | report``: the rail vehicle study from a study file.
+
+``railmdo run [STUDY] [--out DIR] [--workers N] [--scheduler SPEC]`` runs a study file (or a
+shipped study by name; default: the built-in default study) into a new run folder;
+``railmdo init [NAME]`` prints an annotated study file; ``railmdo resume RUN_DIR`` continues
+an interrupted run; ``railmdo report RUN_DIR [--weights NU1,NU2,NU3 ...]`` re-writes the report
+from the stored results. ``railmdo check study.toml`` (in :mod:`.checks`) validates a file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from railmdo.mdo.rail.cli.common import CliError
+
+EXIT_INTERRUPTED = 130
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("run", help="run a study (default: the built-in default study)")
+    p.add_argument(
+        "study",
+        nargs="?",
+        default=None,
+        help="study file (TOML) or the name of a shipped study (default: default)",
+    )
+    _execution_options(p)
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="run folder to create (default: railmdo-runs/<name>-<UTC time>); "
+        "an existing non-empty folder is refused",
+    )
+    p.set_defaults(run=run)
+
+    p = sub.add_parser("init", help="print an annotated study file (railmdo init > study.toml)")
+    p.add_argument("name", nargs="?", default="default", help="shipped study to print")
+    p.add_argument("--list", action="store_true", help="list the shipped studies")
+    p.set_defaults(run=init)
+
+    p = sub.add_parser("resume", help="continue an interrupted run folder")
+    p.add_argument("folder", type=Path, help="the run folder")
+    _execution_options(p)
+    p.set_defaults(run=resume)
+
+    p = sub.add_parser("report", help="re-write a run folder's report (no recomputation)")
+    p.add_argument("folder", type=Path, help="the run folder")
+    p.add_argument(
+        "--weights",
+        action="append",
+        default=[],
+        metavar="NU1,NU2,NU3",
+        help="also re-score the stored designs with this weight set of eq. 17 "
+        "(nu1 curving, nu2 ride, nu3 stability; repeatable)",
+    )
+    p.set_defaults(run=report)
+
+
+def _execution_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (>= 1; default: the study file's)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        help="Dask scheduler tcp://HOST:PORT or local:N (needs railmdo[dask])",
+    )
+
+
+def _check_workers(workers: int | None) -> None:
+    if workers is not None and workers < 1:
+        raise CliError(f"--workers: must be an integer >= 1 (got {workers})")
+
+
+def _default_study():
+    """The shipped default study, with the disciplines that are installed here."""
+    from railmdo.mdo.rail.disciplines import missing_disciplines
+    from railmdo.mdo.rail.rail_study import _to_toml
+    from railmdo.mdo.rail.studyfile import load_study, parse_study
+
+    config, text = load_study("default")
+    missing = missing_disciplines(config.disciplines)
+    if not missing:
+        return config, text
+    present = [d for d in config.disciplines if d not in missing]
+    print(
+        f"railmdo: note: the {', '.join(missing)} model(s) are not installed; running the "
+        f"default study with {', '.join(present)} only (eq. 17 reduced to its terms)",
+        file=sys.stderr,
+    )
+    data = config.model_dump(exclude_none=True)
+    data["disciplines"] = present
+    config = parse_study(data, "studies/default.toml")
+    head = (
+        f"# the shipped default study, run with the disciplines installed here "
+        f"({', '.join(present)}; missing: {', '.join(missing)})\n"
+    )
+    return config, head + _to_toml(config.model_dump(exclude_none=True))
+
+
+def _new_folder(out: Path | None, name: str) -> Path:
+    if out is None:
+        stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
+        out = Path("railmdo-runs") / f"{name}-{stamp}"
+        k = 1
+        while out.exists():  # never reuse a folder, even within one second
+            k += 1
+            out = Path("railmdo-runs") / f"{name}-{stamp}-{k}"
+    elif out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise CliError(
+            f"--out {out}: exists and is not empty; a run folder is never overwritten: choose "
+            f"another --out, or continue it with `railmdo resume {out}`"
+        )
+    if not out.resolve().parent.is_dir():
+        out.resolve().parent.mkdir(parents=True)
+    out.mkdir(exist_ok=True)
+    return out
+
+
+def _execute(study, folder: Path, resume_run: bool) -> int:
+    from railmdo.mdo.rail.progress import StudyInterrupted
+    from railmdo.mdo.rail.report import compute_details, report_designs, save_details, write_report
+
+    try:
+        results = study.run(resume=resume_run)
+    except StudyInterrupted as exc:
+        print(
+            f"railmdo: interrupted: run {exc.label!r} stopped after generation {exc.generation}"
+            f", whose checkpoint is written; continue with: railmdo resume {folder}",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    except KeyboardInterrupt:
+        print(
+            f"railmdo: stopped at once; the last checkpoint is kept; continue with: "
+            f"railmdo resume {folder}",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    print("full analyses of the nominal and best designs ...", file=sys.stderr)
+    save_details(folder, compute_details(study, report_designs(study, results)))
+    path = write_report(folder, study)
+    for label, r in results.items():
+        print(f"[{label}] {r.summary()}")
+    print(f"run folder: {folder}\nreport: {path}")
+    return 0
+
+
+def _scheduler_errors(fn, *args):
+    from railmdo.mdo.rail.studyfile import StudyFileError
+
+    try:
+        return fn(*args)
+    except StudyFileError as exc:
+        if "scheduler" in str(exc):
+            raise CliError(str(exc)) from None
+        raise
+
+
+def run(args: argparse.Namespace) -> int:
+    from railmdo.mdo.rail.rail_study import RailStudy
+    from railmdo.mdo.rail.studyfile import load_study
+
+    _check_workers(args.workers)
+    config, text = _default_study() if args.study is None else load_study(args.study)
+    folder = _new_folder(args.out, config.name)
+    study = RailStudy(
+        config,
+        folder,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=sys.stderr,
+        text=text,
+    )
+    study.write_study_file()
+    study.write_environment(["railmdo", *sys.argv[1:]])
+    return _scheduler_errors(_execute, study, folder, False)
+
+
+def _load_folder(folder: Path, **kwargs):
+    from railmdo.mdo.rail.rail_study import RailStudy
+
+    if not (folder / "study.toml").is_file():
+        raise CliError(f"{folder}: not a run folder (no study.toml)")
+    text = (folder / "study.toml").read_text()
+    from railmdo.mdo.rail.studyfile import read_study_text
+
+    config = read_study_text(text, str(folder / "study.toml"))
+    return RailStudy(config, folder, text=text, **kwargs)
+
+
+def resume(args: argparse.Namespace) -> int:
+    _check_workers(args.workers)
+    workers = args.workers
+    env = args.folder / "environment.json"
+    if workers is None and env.is_file():
+        workers = json.loads(env.read_text()).get("workers")
+    study = _load_folder(
+        args.folder, workers=workers, scheduler=args.scheduler, progress=sys.stderr
+    )
+    return _scheduler_errors(_execute, study, args.folder, True)
+
+
+def _weights(text: str) -> tuple[float, float, float]:
+    try:
+        parts = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        parts = ()
+    if len(parts) != 3 or any(not (w >= 0) for w in parts) or not any(w > 0 for w in parts):
+        raise CliError(
+            f"--weights {text}: give three weights >= 0, not all zero, as NU1,NU2,NU3 "
+            "(nu1 curving, nu2 ride, nu3 stability)"
+        )
+    return parts
+
+
+def report(args: argparse.Namespace) -> int:
+    from railmdo.mdo.rail.report import write_report
+
+    weights = [_weights(w) for w in args.weights]
+    study = _load_folder(args.folder, progress=None)
+    if not (args.folder / "results").is_dir():
+        raise CliError(f"{args.folder}: no finished run yet; `railmdo resume {args.folder}`")
+    path = write_report(args.folder, study, weights)
+    print(f"report: {path}")
+    return 0
+
+
+def init(args: argparse.Namespace) -> int:
+    from railmdo.mdo.rail.studyfile import shipped_names, shipped_text
+
+    if args.list:
+        print("\n".join(shipped_names()))
+        return 0
+    sys.stdout.write(shipped_text(args.name))
+    return 0
+
+
+def check_study(args: argparse.Namespace) -> int:
+    """``railmdo check study.toml``: validate, cross-check the inertia, evaluate the nominal."""
+    from railmdo.adapters.pinocchio_check import inertia_report
+    from railmdo.mdo.rail.rail_study import RailStudy
+    from railmdo.mdo.rail.studyfile import load_study
+
+    config, _ = load_study(args.study)
+    study = RailStudy(config, folder=None, progress=None)
+    vehicle = study.vehicle
+    inertia = inertia_report(vehicle)
+    nominal = {v.name: v.nominal for v in study.variables()}
+    indices, failures = {}, {}
+    for d in study.disciplines():
+        t = time.perf_counter()
+        try:
+            out = d.evaluate(nominal)
+            indices.update({k: out[k] for k in d.criteria + d.constraints})
+        except Exception as exc:  # noqa: BLE001 - reported, the check fails
+            failures[d.name] = str(exc)
+        indices[f"{d.name}_seconds"] = time.perf_counter() - t
+    ok = inertia.passed and not failures
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "study": str(args.study),
+                    "valid": True,
+                    "inertia_passed": inertia.passed,
+                    "nominal": indices,
+                    "failures": failures,
+                    "passed": ok,
+                },
+                indent=2,
+            )
+        )
+    else:
+        print(
+            f"{args.study}: valid ({config.name}: {', '.join(config.disciplines)}, "
+            f"{len(study.design_space.names)} design variables, "
+            f"{len(study.plan())} run(s))"
+        )
+        print(inertia.format())
+        from railmdo.mdo.rail.disciplines import UNITS
+
+        for k in config.criteria():
+            if k in indices:
+                print(f"nominal {k}: {indices[k]:.6g} {UNITS[k]}")
+        if "growth_at_min_speed" in indices:
+            print(
+                f"nominal growth_at_min_speed: {indices['growth_at_min_speed']:.4g} 1/s "
+                "(<= 0: stable at the lowest speed)"
+            )
+        for name, reason in failures.items():
+            print(f"nominal {name}: FAILED: {reason}")
+    return 0 if ok else 1

@@ -1,0 +1,278 @@
+"""The three disciplines of the rail vehicle study, as :mod:`railmdo.mdo` disciplines.
+
+Each discipline maps a design (values of some of the 29 design variables by name, SI units) to
+the vehicle of that design and runs one objective-oriented model on it, on its fast path:
+
+- :class:`StabilityDiscipline`: lateral stability (17 DOF), ``critical_speed`` V_c in m/s
+  (maximized) from :func:`~railmdo.vehiclemodels.stability.critical_speed` with
+  ``track_modes=False``, and the constraint ``growth_at_min_speed`` (1/s, feasible when
+  ``<= 0``): the largest real part of the eigenvalues at the lowest speed of the range, less
+  the analysis' instability threshold, so that a design already unstable at the lowest speed
+  is infeasible (eq. 14: Re(mu_i) <= 0 below V_c).
+- :class:`RideDiscipline`: vertical ride (36 DOF), ``ride_index`` A_R of eq. 15 (minimized).
+- :class:`CurvingDiscipline`: curving (21 DOF), ``curving_index`` C_p of eq. 16 (minimized),
+  normalized by the nominal design's angles of attack and L/V ratios on the same case.
+
+The ride and curving models are imported inside the discipline, so that a study with the
+disciplines that are installed works without the others. Disciplines are frozen dataclasses
+(picklable, and their fields are what enters the store's model hash); the design space and
+the backend session are built once per process, never shipped between processes.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import signal
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from railmdo.mdo.discipline import AnalysisError
+from railmdo.vehiclemodels.stability import StabilityOptions
+from railmdo.vehiclemodels.vehicle import Vehicle
+
+#: Discipline name -> the criterion it outputs, in the order of eq. 17's weights nu1, nu2, nu3.
+CRITERIA = {"curving": "curving_index", "ride": "ride_index", "stability": "critical_speed"}
+#: Criterion -> unit and sense (V_c is maximized, the two indices minimized).
+UNITS = {"curving_index": "-", "ride_index": "m/s^2", "critical_speed": "m/s"}
+SENSES = {"curving_index": "min", "ride_index": "min", "critical_speed": "max"}
+#: Discipline name -> the module it needs (checked before a study is built).
+MODULES = {
+    "stability": "railmdo.vehiclemodels.stability",
+    "ride": "railmdo.vehiclemodels.ride",
+    "curving": "railmdo.vehiclemodels.curving",
+}
+
+_SESSIONS: dict[tuple, Any] = {}  # per process: (design space, backend) by configuration
+
+
+def _ignore_interrupt_in_worker() -> None:
+    """Ctrl-C reaches every process of the terminal's group: a worker ignores it, so that the
+    driver can finish the running generation, write its checkpoint and stop cleanly."""
+    if multiprocessing.parent_process() is not None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@dataclass(frozen=True)
+class _VehicleDiscipline:
+    """What the three disciplines share: the nominal vehicle, the design space, the backend."""
+
+    vehicle: Vehicle
+    variables: tuple[str, ...]
+    bound_fraction: float = 0.2
+    backend: str = "exudyn"
+
+    @property
+    def design_inputs(self) -> tuple[str, ...]:
+        return tuple(self.variables)
+
+    coupling_inputs: tuple[str, ...] = field(default=(), init=False)
+    coupling_outputs: tuple[str, ...] = field(default=(), init=False)
+
+    def session(self):
+        """(design space, backend) of this process, built on first use."""
+        key = (self.vehicle.name, self.variables, self.bound_fraction, self.backend)
+        found = _SESSIONS.get(key)
+        if found is None or found[0] is not self.vehicle:
+            from railmdo.adapters import get_backend
+            from railmdo.vehiclemodels.design import DesignSpace
+
+            _ignore_interrupt_in_worker()
+            space = DesignSpace(self.vehicle, self.bound_fraction, self.variables)
+            found = (self.vehicle, space, get_backend(self.backend))
+            _SESSIONS[key] = found
+        return found[1], found[2]
+
+    def design_vehicle(self, inputs: Mapping[str, float]) -> Vehicle:
+        space, _ = self.session()
+        try:
+            return space.vehicle({n: inputs[n] for n in self.variables})
+        except ValueError as exc:  # VehicleError: a design outside what a vehicle can be
+            raise AnalysisError(inputs, f"{self.name}: invalid vehicle: {exc}") from exc
+
+
+def _failure(name: str, inputs: Mapping[str, float], exc: Exception) -> AnalysisError:
+    """A solver's exception as the study's AnalysisError, with the reason in words."""
+    if isinstance(exc, AnalysisError):
+        return exc
+    return AnalysisError(inputs, f"{name}: {type(exc).__name__}: {exc}")
+
+
+@dataclass(frozen=True)
+class StabilityDiscipline(_VehicleDiscipline):
+    """Lateral stability: V_c (m/s, maximized) and the lowest-speed stability constraint.
+
+    A design stable over the whole speed range gets ``critical_speed = speed_max`` (a lower
+    bound of its V_c: widen the range if designs reach it); a design unstable at the lowest
+    speed gets ``critical_speed = speed_min`` and a positive ``growth_at_min_speed``.
+    """
+
+    options: StabilityOptions = field(default_factory=lambda: StabilityOptions(track_modes=False))
+    name: str = field(default="stability", init=False)
+    criteria: tuple[str, ...] = field(default=("critical_speed",), init=False)
+    constraints: tuple[str, ...] = field(default=("growth_at_min_speed",), init=False)
+
+    def __post_init__(self):
+        if self.options.track_modes:  # the optimizer's fast path: no root-locus tracking
+            object.__setattr__(self, "options", replace(self.options, track_modes=False))
+
+    def evaluate(self, inputs: Mapping[str, float]) -> dict[str, float]:
+        from railmdo.vehiclemodels.stability import critical_speed
+
+        vehicle = self.design_vehicle(inputs)
+        _, backend = self.session()
+        try:
+            result = critical_speed(vehicle, backend, self.options)
+        except Exception as exc:  # noqa: BLE001 - every solver failure is recorded
+            raise _failure(self.name, inputs, exc) from exc
+        w = result.eigenvalues[0]
+        # the same threshold as the analysis' growth (round-off on neutral modes is not
+        # instability): max(tolerance, 1e-8 max|lambda|)
+        growth = float(w.real.max() - max(self.options.real_part_tolerance, 1e-8 * abs(w).max()))
+        if result.critical_speed is not None:
+            vc = result.critical_speed
+        elif result.unstable_at_start:
+            vc = self.options.speed_min
+        else:
+            vc = self.options.speed_max
+        return {"critical_speed": float(vc), "growth_at_min_speed": growth}
+
+
+@dataclass(frozen=True)
+class RideDiscipline(_VehicleDiscipline):
+    """Vertical ride quality: A_R of eq. 15 (minimized) from ``ride_quality``.
+
+    ``options`` are the keyword arguments of ``RideOptions`` (speed in m/s, track, ...),
+    as given in the study file's ``[ride]`` table.
+    """
+
+    options: tuple[tuple[str, Any], ...] = ()
+    name: str = field(default="ride", init=False)
+    criteria: tuple[str, ...] = field(default=("ride_index",), init=False)
+    constraints: tuple[str, ...] = field(default=(), init=False)
+
+    def __post_init__(self):
+        if isinstance(self.options, Mapping):
+            object.__setattr__(self, "options", tuple(sorted(self.options.items())))
+
+    def ride_options(self):
+        from railmdo.vehiclemodels.ride import RideOptions
+
+        return RideOptions(**dict(self.options))
+
+    def evaluate(self, inputs: Mapping[str, float]) -> dict[str, float]:
+        from railmdo.vehiclemodels.ride import ride_quality
+
+        vehicle = self.design_vehicle(inputs)
+        _, backend = self.session()
+        try:
+            result = ride_quality(vehicle, backend, self.ride_options())
+        except Exception as exc:  # noqa: BLE001
+            raise _failure(self.name, inputs, exc) from exc
+        return {"ride_index": float(result.ride_index)}
+
+
+_NOMINAL_CURVING: dict[tuple, Any] = {}  # per process: nominal CurvingResult by configuration
+
+
+@dataclass(frozen=True)
+class CurvingDiscipline(_VehicleDiscipline):
+    """Curving performance: C_p of eq. 16 (minimized) on one curve case at one speed.
+
+    C_p is normalized by the nominal design's angles of attack and L/V ratios on the same
+    case, so it is ``xi + eta`` at the nominal design.
+
+    Parameters
+    ----------
+    case
+        Keyword arguments of ``CurveCase`` (lengths and radius in m, cant in m); empty: the
+        default case.
+    speed
+        Vehicle speed in m/s.
+    options
+        Keyword arguments of ``CurvingOptions``.
+    xi, eta
+        Weights of the angle-of-attack and L/V terms of eq. 16.
+    """
+
+    case: tuple[tuple[str, Any], ...] = ()
+    speed: float = 25.0
+    options: tuple[tuple[str, Any], ...] = ()
+    xi: float = 1.0
+    eta: float = 1.0
+    name: str = field(default="curving", init=False)
+    criteria: tuple[str, ...] = field(default=("curving_index",), init=False)
+    constraints: tuple[str, ...] = field(default=(), init=False)
+
+    def __post_init__(self):
+        for f in ("case", "options"):
+            value = getattr(self, f)
+            if isinstance(value, Mapping):
+                object.__setattr__(self, f, tuple(sorted(value.items())))
+
+    def curve_case(self):
+        from railmdo.vehiclemodels.track import CurveCase
+
+        return CurveCase(**dict(self.case))
+
+    def curving_options(self):
+        from railmdo.vehiclemodels.curving import CurvingOptions
+
+        return CurvingOptions(**dict(self.options))
+
+    def simulate(self, vehicle: Vehicle):
+        """The full curving result of one vehicle on this case (what the report plots)."""
+        from railmdo.vehiclemodels.curving import curving_performance
+
+        _, backend = self.session()
+        return curving_performance(
+            vehicle, backend, self.curve_case(), self.speed, self.curving_options()
+        )
+
+    def nominal_result(self):
+        key = (self.vehicle.name, self.case, self.speed, self.options, self.backend)
+        found = _NOMINAL_CURVING.get(key)
+        if found is None or found[0] is not self.vehicle:
+            found = (self.vehicle, self.simulate(self.vehicle))
+            _NOMINAL_CURVING[key] = found
+        return found[1]
+
+    def evaluate(self, inputs: Mapping[str, float]) -> dict[str, float]:
+        from railmdo.vehiclemodels.curving import curving_index
+
+        vehicle = self.design_vehicle(inputs)
+        try:
+            nominal = self.nominal_result()
+        except Exception as exc:  # noqa: BLE001
+            raise AnalysisError(
+                inputs, f"curving: the nominal design failed: {type(exc).__name__}: {exc}"
+            ) from exc
+        try:
+            result = self.simulate(vehicle)
+            cp = float(curving_index(result, nominal, self.xi, self.eta))
+        except Exception as exc:  # noqa: BLE001
+            raise _failure(self.name, inputs, exc) from exc
+        if not math.isfinite(cp):
+            raise AnalysisError(inputs, f"curving: non-finite curving index {cp}")
+        return {"curving_index": cp}
+
+
+DISCIPLINES = {
+    "stability": StabilityDiscipline,
+    "ride": RideDiscipline,
+    "curving": CurvingDiscipline,
+}
+
+
+def missing_disciplines(names) -> list[str]:
+    """The disciplines among ``names`` whose model module cannot be imported here."""
+    import importlib
+
+    missing = []
+    for n in names:
+        try:
+            importlib.import_module(MODULES[n])
+        except ImportError:
+            missing.append(n)
+    return missing

@@ -1,0 +1,433 @@
+"""The rail vehicle study: the He & McPhee method's whole study, from a study file.
+
+:class:`RailStudy` builds the disciplines (stability, ride, curving: any non-empty subset), the
+design variables (any subset of the 29, bounds +/- a fraction of nominal) and one MDO-core
+:class:`~railmdo.mdo.study.Study` per *run*:
+
+- weighted sum (eq. 17): one run per weight set ``(nu1, nu2, nu3)``, all writing one store, so
+  a design evaluated for one weight set is read back, not recomputed, by the others; each
+  GA run is followed by an SQP polish of its best design (a run of its own, ``<label>-sqp``);
+- distance method: one single-criterion run per criterion gives the utopia point (its best
+  value), then one distance run to it;
+- NSGA-II: one multi-objective run on (C_p, A_R, V_c,nominal / V_c) giving the front.
+
+Eq. 17 is ``nu1 C_p + nu2 A_R / A_R~ + nu3 V_c~ / V_c``. The core normalizes every criterion by
+its nominal value; C_p is normalized by construction (``C_p~ = xi + eta``), so its weight is
+``nu1 (xi + eta)``, which makes the core's utility eq. 17 exactly. Terms of disciplines left out
+of the study are left out of the sum.
+
+Example
+-------
+>>> from railmdo.mdo.rail import RailStudy
+>>> study = RailStudy.from_file("studies/default.toml", folder="run1")
+>>> results = study.run()            # label -> StudyResult of the MDO core
+>>> study = RailStudy.from_arguments(folder="run2", disciplines=["stability"],
+...                                  optimizer={"generations": 5, "population": 8})
+"""
+
+from __future__ import annotations
+
+import json
+import pickle
+import sys
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from functools import cached_property
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+from railmdo.mdo.algorithms import Optimizer
+from railmdo.mdo.formulations import Hybrid
+from railmdo.mdo.islands import Migration
+from railmdo.mdo.rail.disciplines import CRITERIA, SENSES, UNITS
+from railmdo.mdo.rail.progress import Interrupt, StudyProgress
+from railmdo.mdo.rail.studyfile import StudyFile, StudyFileError, load_study, parse_study
+from railmdo.mdo.results import StudyResult
+from railmdo.mdo.scalarization import Distance, Penalty, WeightedSum
+from railmdo.mdo.study import Study
+from railmdo.mdo.variables import DesignVariable
+
+STORE = "store.sqlite"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One core study of the rail study."""
+
+    label: str
+    kind: str  # "weights", "polish", "utopia", "distance", "nsga2"
+    weights: tuple[float, float, float] | None = None  # nu1, nu2, nu3
+    criterion: str | None = None  # for "utopia"
+    parent: str | None = None  # for "polish": the run whose best design it starts from
+
+
+def weights_label(weights) -> str:
+    return "w" + "-".join(f"{w:g}" for w in weights)
+
+
+class RailStudy:
+    """The rail vehicle study of a study file.
+
+    Parameters
+    ----------
+    config
+        The validated study file.
+    folder
+        The run folder (store, checkpoints, results); default: a new temporary folder.
+    workers
+        Override of ``[execution] workers``.
+    scheduler
+        Override of ``[execution] scheduler`` (Dask ``tcp://HOST:PORT`` or ``local:N``).
+    progress
+        Stream for progress (None: silent).
+    text
+        The study file's text (kept in the run folder); default: the validated values.
+    """
+
+    def __init__(
+        self,
+        config: StudyFile,
+        folder: str | Path | None = None,
+        *,
+        workers: int | None = None,
+        scheduler: str | None = None,
+        progress: TextIO | None = sys.stderr,
+        text: str | None = None,
+    ):
+        config.check_models()
+        self.config = config
+        self.folder = Path(folder) if folder is not None else Path(tempfile.mkdtemp("-railmdo"))
+        self.workers = workers or config.execution.workers
+        if not (isinstance(self.workers, int) and self.workers >= 1):
+            raise StudyFileError(f"workers: must be an integer >= 1 (got {workers!r})")
+        self.scheduler = scheduler if scheduler is not None else config.execution.scheduler
+        self.progress = progress
+        self.text = text
+        self.interrupt = Interrupt()
+        self.results: dict[str, StudyResult] = {}
+
+    @classmethod
+    def from_file(cls, path: str | Path, folder: str | Path | None = None, **kwargs) -> RailStudy:
+        """From a study file path or the name of a shipped study (``default``, ...)."""
+        config, text = load_study(path)
+        return cls(config, folder, text=text, **kwargs)
+
+    @classmethod
+    def from_arguments(
+        cls,
+        folder: str | Path | None = None,
+        *,
+        workers=None,
+        scheduler=None,
+        progress=None,
+        **fields_,
+    ) -> RailStudy:
+        """From the study file's keys given as arguments (sections as dictionaries)."""
+        return cls(
+            parse_study(fields_, "arguments"),
+            folder,
+            workers=workers,
+            scheduler=scheduler,
+            progress=progress,
+        )
+
+    # -- the model -------------------------------------------------------------------------
+    @cached_property
+    def vehicle(self):
+        from railmdo.vehiclemodels.vehicle import load_vehicle
+
+        v = load_vehicle(self.config.vehicle)
+        if self.config.conicity is not None:
+            v = v.replace(**{"wheel_rail.conicity": self.config.conicity})
+        return v
+
+    @cached_property
+    def design_space(self):
+        from railmdo.vehiclemodels.design import DesignSpace
+
+        d = self.config.design
+        return DesignSpace(self.vehicle, d.bound_fraction, d.names)
+
+    def variables(self) -> list[DesignVariable]:
+        """The core's design variables (SI units), from the vehicle's design space."""
+        return [
+            DesignVariable(v.name, v.lower, v.upper, v.nominal, v.unit)
+            for v in self.design_space.variables
+        ]
+
+    def disciplines(self) -> list:
+        """The study's disciplines, in the order stability, ride, curving."""
+        from railmdo.mdo.rail.disciplines import (
+            CurvingDiscipline,
+            RideDiscipline,
+            StabilityDiscipline,
+        )
+
+        c = self.config
+        common = dict(
+            vehicle=self.vehicle,
+            variables=self.design_space.names,
+            bound_fraction=c.design.bound_fraction,
+            backend=c.execution.backend,
+        )
+        out = []
+        if "stability" in c.disciplines:
+            out.append(StabilityDiscipline(**common, options=c.stability.options()))
+        if "ride" in c.disciplines:
+            out.append(RideDiscipline(**common, options=c.ride.options))
+        if "curving" in c.disciplines:
+            cv = c.curving
+            out.append(
+                CurvingDiscipline(
+                    **common,
+                    case=cv.case,
+                    speed=cv.speed,
+                    options=cv.options,
+                    xi=cv.xi,
+                    eta=cv.eta,
+                )
+            )
+        return out
+
+    @property
+    def criteria(self) -> list[str]:
+        return self.config.criteria()
+
+    def weighted_sum(self, weights) -> WeightedSum:
+        """Eq. 17 for the disciplines present (see the module docstring for C_p's weight)."""
+        cv = self.config.curving
+        w = {}
+        for nu, (discipline, criterion) in zip(weights, CRITERIA.items(), strict=True):
+            if discipline in self.config.disciplines:
+                w[criterion] = float(nu) * ((cv.xi + cv.eta) if discipline == "curving" else 1)
+        return WeightedSum(w, senses={c: SENSES[c] for c in w})
+
+    def plan(self) -> list[RunSpec]:
+        """The runs of this study, in the order they run."""
+        c = self.config
+        if c.optimizer.name == "nsga2":
+            return [RunSpec("nsga2", "nsga2")]
+        if c.utility.method == "distance":
+            runs = [RunSpec(f"utopia-{k}", "utopia", criterion=k) for k in self.criteria]
+            return runs + [RunSpec("distance", "distance")]
+        runs = []
+        for ws in c.utility.weight_sets:
+            label = weights_label(ws)
+            runs.append(RunSpec(label, "weights", weights=tuple(ws)))
+            if c.optimizer.polish:
+                runs.append(RunSpec(f"{label}-sqp", "polish", weights=tuple(ws), parent=label))
+        return runs
+
+    def optimizer(self) -> Optimizer:
+        o = self.config.optimizer
+        if o.name == "ga":
+            opts = {"bits": o.bits, "pc": o.pc, "pm": o.pm, "elitism": o.elitism}
+        else:
+            opts = {}
+        return Optimizer(o.name, o.generations, o.population, o.islands, opts, polish=False)
+
+    def _evaluator_kwargs(self) -> dict:
+        if not self.scheduler:
+            return {}
+        try:
+            from railmdo.mdo.distributed import evaluator_from_scheduler
+        except ImportError as exc:
+            raise StudyFileError(
+                f"scheduler {self.scheduler!r}: distributed evaluation is not available "
+                f"({exc}); pip install 'railmdo[dask]'"
+            ) from None
+        if "evaluator" not in {f.name for f in fields(Study)}:
+            raise StudyFileError(
+                f"scheduler {self.scheduler!r}: this railmdo's Study takes no evaluator"
+            )
+        try:
+            return {"evaluator": evaluator_from_scheduler(self.scheduler)}
+        except ImportError as exc:
+            raise StudyFileError(f"scheduler {self.scheduler!r}: {exc}") from None
+
+    def core_study(
+        self,
+        spec: RunSpec,
+        utility,
+        optimizer: Optimizer,
+        *,
+        variables=None,
+        nominal=None,
+        progress=None,
+    ) -> Study:
+        """The MDO core's Study of one run (all runs share the store of the run folder)."""
+        import railmdo
+
+        o = self.config.optimizer
+        return Study(
+            disciplines=self.disciplines(),
+            variables=variables or self.variables(),
+            formulation=Hybrid(),
+            utility=utility,
+            optimizer=optimizer,
+            migration=Migration(o.topology, o.migration_interval, o.migrants),
+            workers=self.workers,
+            store=self.folder / STORE,
+            checkpoint=self.folder / "checkpoints" / f"{spec.label}.ckpt",
+            seed=self.config.seed,
+            model_version=f"railmdo {railmdo.__version__}",
+            penalty=Penalty(),
+            nominal=nominal,
+            progress=progress,
+            **self._evaluator_kwargs(),
+        )
+
+    # -- running ---------------------------------------------------------------------------
+    def run(self, resume: bool = False) -> dict[str, StudyResult]:
+        """Run every run of the plan (``resume``: continue each from its checkpoint).
+
+        Returns the core's :class:`StudyResult` of every run by label (also kept in
+        ``self.results`` and pickled under ``results/``). Raises
+        :class:`~railmdo.mdo.rail.progress.StudyInterrupted` after a Ctrl-C, once the
+        running generation is checkpointed.
+        """
+        self.folder.mkdir(parents=True, exist_ok=True)
+        (self.folder / "checkpoints").mkdir(exist_ok=True)
+        (self.folder / "results").mkdir(exist_ok=True)
+        with self.interrupt.installed():
+            for spec in self.plan():
+                self.results[spec.label] = self._run_one(spec, resume)
+        return self.results
+
+    def _run_one(self, spec: RunSpec, resume: bool) -> StudyResult:
+        sink = None
+        if self.progress is not None:
+            sink = StudyProgress(spec.label, self.folder / STORE, self.progress, self.interrupt)
+        opt = self.optimizer()
+        variables = nominal = None
+        if spec.kind in ("weights", "polish"):
+            utility = self.weighted_sum(spec.weights)
+        elif spec.kind == "nsga2":
+            utility = WeightedSum(
+                dict.fromkeys(self.criteria, 1.0), senses={c: SENSES[c] for c in self.criteria}
+            )
+        elif spec.kind == "utopia":
+            utility = WeightedSum(
+                {spec.criterion: 1.0}, senses={spec.criterion: SENSES[spec.criterion]}
+            )
+        else:  # distance to the utopia point of the single-criterion runs
+            goals = {}
+            for k in self.criteria:
+                r = self.results[f"utopia-{k}"]
+                goals[k] = float(r.best.outputs[k])
+            utility = Distance(goals, p=self.config.utility.p, senses={c: SENSES[c] for c in goals})
+        if spec.kind == "polish":
+            parent = self.results[spec.parent]
+            o = self.config.optimizer
+            opt = Optimizer("sqp", options={"maxiter": o.polish_iterations, "step": o.polish_step})
+            start = parent.best.design
+            variables = [
+                DesignVariable(v.name, v.lower, v.upper, float(start[v.name]), v.unit)
+                for v in self.variables()
+            ]
+            nominal = parent.nominal  # normalized at the true nominal design, not the start
+        if sink is not None:
+            sink.note(f"starting ({spec.kind}, {opt.name})")
+        study = self.core_study(
+            spec, utility, opt, variables=variables, nominal=nominal, progress=sink
+        )
+        result = study.resume() if resume else study.run()
+        if sink is not None:
+            sink.close()
+        self._save(spec, result)
+        return result
+
+    def _save(self, spec: RunSpec, result: StudyResult) -> None:
+        path = self.folder / "results" / f"{spec.label}.pkl"
+        tmp = path.with_suffix(".tmp")
+        tmp.write_bytes(pickle.dumps({"spec": spec, "result": result}))
+        tmp.replace(path)
+
+    def write_environment(self, command: list[str] | None = None) -> Path:
+        """environment.json: package versions, seed, platform, backend, workers."""
+        import platform
+        from importlib.metadata import PackageNotFoundError, version
+
+        versions = {}
+        for pkg in (
+            "railmdo",
+            "exudyn",
+            "pin",
+            "pygmo",
+            "numpy",
+            "scipy",
+            "matplotlib",
+            "pydantic",
+            "rich",
+        ):
+            try:
+                versions[pkg] = version(pkg)
+            except PackageNotFoundError:
+                versions[pkg] = None
+        env = {
+            "versions": versions,
+            "python": sys.version,
+            "platform": platform.platform(),
+            "machine": platform.machine(),
+            "cpu_count": __import__("os").cpu_count(),
+            "seed": self.config.seed,
+            "backend": self.config.execution.backend,
+            "workers": self.workers,
+            "scheduler": self.scheduler,
+            "disciplines": list(self.config.disciplines),
+            "command": command,
+        }
+        path = self.folder / "environment.json"
+        path.write_text(json.dumps(env, indent=2))
+        return path
+
+    def write_study_file(self) -> Path:
+        """study.toml: the exact text the study was read from (or its validated values)."""
+        path = self.folder / "study.toml"
+        text = self.text if self.text is not None else _to_toml(self.config.model_dump())
+        path.write_text(text)
+        return path
+
+
+def load_results(folder: str | Path) -> dict[str, tuple[RunSpec, StudyResult]]:
+    """The finished runs of a run folder (label -> (spec, StudyResult)), in the plan's order."""
+    out = {}
+    for p in sorted(Path(folder, "results").glob("*.pkl"), key=lambda p: p.stat().st_mtime_ns):
+        data = pickle.loads(p.read_bytes())
+        out[data["spec"].label] = (data["spec"], data["result"])
+    return out
+
+
+def _to_toml(data: Mapping, prefix: str = "") -> str:
+    """A minimal TOML writer for the study file's validated values (no None values)."""
+
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        if isinstance(v, Mapping):
+            return "{" + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + "}"
+        if isinstance(v, float) and np.isfinite(v):
+            return repr(v)
+        return str(v)
+
+    lines, tables = [], []
+    for k, v in data.items():
+        if v is None:
+            continue
+        if isinstance(v, Mapping) and not prefix:
+            tables.append((k, v))
+        else:
+            lines.append(f"{k} = {value(v)}")
+    for k, v in tables:
+        lines.append(f"\n[{k}]")
+        lines += [f"{kk} = {value(vv)}" for kk, vv in v.items() if vv is not None]
+    return "\n".join(lines) + "\n"
+
+
+__all__ = ["RailStudy", "RunSpec", "load_results", "UNITS"]
