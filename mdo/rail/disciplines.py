@@ -70,6 +70,11 @@ class _VehicleDiscipline:
     coupling_inputs: tuple[str, ...] = field(default=(), init=False)
     coupling_outputs: tuple[str, ...] = field(default=(), init=False)
 
+    def __setstate__(self, state):
+        # unpickled in a worker process: ignore Ctrl-C from here on (see above)
+        _ignore_interrupt_in_worker()
+        self.__dict__.update(state)
+
     def session(self):
         """(design space, backend) of this process, built on first use."""
         key = (self.vehicle.name, self.variables, self.bound_fraction, self.backend)
