@@ -103,6 +103,8 @@ class RailStudy:
         if not (isinstance(self.workers, int) and self.workers >= 1):
             raise StudyFileError(f"workers: must be an integer >= 1 (got {workers!r})")
         self.scheduler = scheduler if scheduler is not None else config.execution.scheduler
+        if self.scheduler:
+            self._evaluator_kwargs(probe=True)
         self.progress = progress
         self.text = text
         self.interrupt = Interrupt()
@@ -228,7 +230,7 @@ class RailStudy:
             opts = {}
         return Optimizer(o.name, o.generations, o.population, o.islands, opts, polish=False)
 
-    def _evaluator_kwargs(self) -> dict:
+    def _evaluator_kwargs(self, probe: bool = False) -> dict:
         if not self.scheduler:
             return {}
         try:
@@ -242,6 +244,8 @@ class RailStudy:
             raise StudyFileError(
                 f"scheduler {self.scheduler!r}: this railmdo's Study takes no evaluator"
             )
+        if probe:
+            return {}
         try:
             return {"evaluator": evaluator_from_scheduler(self.scheduler)}
         except ImportError as exc:

@@ -119,9 +119,6 @@ def _new_folder(out: Path | None, name: str) -> Path:
             f"--out {out}: exists and is not empty; a run folder is never overwritten: choose "
             f"another --out, or continue it with `railmdo resume {out}`"
         )
-    if not out.resolve().parent.is_dir():
-        out.resolve().parent.mkdir(parents=True)
-    out.mkdir(exist_ok=True)
     return out
 
 
@@ -154,17 +151,6 @@ def _execute(study, folder: Path, resume_run: bool) -> int:
     return 0
 
 
-def _scheduler_errors(fn, *args):
-    from railmdo.mdo.rail.studyfile import StudyFileError
-
-    try:
-        return fn(*args)
-    except StudyFileError as exc:
-        if "scheduler" in str(exc):
-            raise CliError(str(exc)) from None
-        raise
-
-
 def run(args: argparse.Namespace) -> int:
     from railmdo.mdo.rail.rail_study import RailStudy
     from railmdo.mdo.rail.studyfile import load_study
@@ -179,10 +165,11 @@ def run(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         progress=sys.stderr,
         text=text,
-    )
+    )  # checked (models, scheduler) before the folder is made
+    folder.mkdir(parents=True, exist_ok=True)
     study.write_study_file()
     study.write_environment(["railmdo", *sys.argv[1:]])
-    return _scheduler_errors(_execute, study, folder, False)
+    return _execute(study, folder, False)
 
 
 def _load_folder(folder: Path, **kwargs):
@@ -206,7 +193,7 @@ def resume(args: argparse.Namespace) -> int:
     study = _load_folder(
         args.folder, workers=workers, scheduler=args.scheduler, progress=sys.stderr
     )
-    return _scheduler_errors(_execute, study, args.folder, True)
+    return _execute(study, args.folder, True)
 
 
 def _weights(text: str) -> tuple[float, float, float]:

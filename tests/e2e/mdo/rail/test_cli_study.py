@@ -104,8 +104,15 @@ def reference(tmp_path_factory):
 def test_run_writes_a_complete_run_folder(reference):
     cwd, out = reference
     folder = cwd / "ref"
-    for name in ("study.toml", "environment.json", "store.sqlite", "report.md",
-                 "evaluations.csv", "ep_optimal.csv", "history.csv"):
+    for name in (
+        "study.toml",
+        "environment.json",
+        "store.sqlite",
+        "report.md",
+        "evaluations.csv",
+        "ep_optimal.csv",
+        "history.csv",
+    ):
         assert (folder / name).is_file(), name
     for png in ("convergence.png", "parallel_coordinates.png", "root_loci.png"):
         assert (folder / "plots" / png).stat().st_size > 10_000, png

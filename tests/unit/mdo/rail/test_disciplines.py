@@ -5,11 +5,12 @@ import pickle
 
 import numpy as np
 import pytest
-import railmdo
 from railmdo.mdo.rail.disciplines import StabilityDiscipline
 from railmdo.mdo.rail.report import direction, failure_reasons, position, sharing
 from railmdo.mdo.store import Evaluation
 from railmdo.vehiclemodels.stability import StabilityOptions
+
+import railmdo
 
 VEHICLE = railmdo.load_vehicle("he_mcphee_2005")
 NAMES = ("k1x", "k1y", "c2y")
@@ -49,7 +50,9 @@ def test_the_discipline_reads_its_design_variables():
     d = StabilityDiscipline(VEHICLE, NAMES)
     x = nominal(d)
     x["k1y"] *= 0.8
-    assert d.evaluate(x)["critical_speed"] != pytest.approx(d.evaluate(nominal(d))["critical_speed"])
+    assert d.evaluate(x)["critical_speed"] != pytest.approx(
+        d.evaluate(nominal(d))["critical_speed"]
+    )
     assert pickle.loads(pickle.dumps(d)).evaluate(x) == d.evaluate(x)
 
 

@@ -119,4 +119,6 @@ def test_variables_are_the_design_space_with_bounds():
     vs = s.variables()
     assert [v.name for v in vs] == list(TABLE_I)
     for v in vs:
-        assert v.lower == pytest.approx(0.9 * v.nominal) and v.upper == pytest.approx(1.1 * v.nominal)
+        assert v.lower == pytest.approx(0.9 * v.nominal) and v.upper == pytest.approx(
+            1.1 * v.nominal
+        )
