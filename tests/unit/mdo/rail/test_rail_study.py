@@ -1,0 +1,41 @@
+"""RailStudy in process (1 worker, tiny budgets): SQP polish and the distance method."""
+
+from railmdo.mdo.rail.rail_study import RailStudy
+
+SMALL = {"generations": 2, "population": 6, "islands": 1}
+
+
+def test_polish_starts_from_the_ga_best_and_does_not_lose(tmp_path):
+    s = RailStudy.from_arguments(
+        tmp_path,
+        workers=1,
+        disciplines=["stability"],
+        design={"variables": ["k1y", "c2y"]},
+        utility={"weight_sets": [[1, 1, 1]]},
+        optimizer={**SMALL, "polish_iterations": 2},
+    )
+    r = s.run()
+    ga, sqp = r["w1-1-1"], r["w1-1-1-sqp"]
+    assert sqp.optimizer == "sqp"
+    assert sqp.evaluations[0].design == ga.best.design  # the polish's start
+    assert sqp.nominal == ga.nominal  # normalized at the true nominal design
+    assert sqp.best_utility <= ga.best_utility
+
+
+def test_distance_method_aims_at_the_utopia_of_the_single_criterion_run(tmp_path):
+    s = RailStudy.from_arguments(
+        tmp_path,
+        workers=1,
+        disciplines=["stability"],
+        design={"variables": ["k1y", "c2y"]},
+        utility={"method": "distance"},
+        optimizer={**SMALL, "polish": False},
+    )
+    r = s.run()
+    utopia = r["utopia-critical_speed"].best.outputs["critical_speed"]
+    dist = r["distance"]
+    assert dist.utility.goals == {"critical_speed": utopia}
+    # with one criterion the closest design to the utopia point is the utopia design itself
+    assert dist.best_utility == 0.0
+    assert dist.best.outputs["critical_speed"] == utopia
+    assert dist.computed == 0  # the same seed asks for the same designs: all in the store
