@@ -134,7 +134,7 @@ class StudyProgress:
         if self._bar is not None:
             if not self._bar.task_ids:
                 self._bar.start()
-                self._bar.add_task(self.label, total=total, completed=0, info="")
+                self._bar.add_task(f"{self.label} generation", total=total, completed=0, info="")
             self._bar.update(self._bar.task_ids[0], completed=step, info=info)
             if step >= total:
                 self._bar.stop()
@@ -150,7 +150,7 @@ class StudyProgress:
         self.lines.append(f"{self.label}: {text}")
         if self.stream is not None:
             if self._bar is not None:
-                self._bar.console.print(f"{self.label}: {text}")
+                self._bar.console.print(f"{self.label}: {text}", highlight=False, markup=False)
             else:
                 self.stream.write(f"{self.label}: {text}\n")
                 self.stream.flush()

@@ -440,6 +440,15 @@ def write_report(
                 )
                 + "."
             )
+    if "critical_speed" in crits:
+        top = c.stability.speed_max
+        capped = sum(1 for e in evals if e.ok and e.outputs["critical_speed"] >= top)
+        if capped:
+            lines.append(
+                f"- {capped} designs were stable up to the top of the speed range ({top:g} m/s):"
+                " their V_c is recorded as that speed, a lower bound; widen "
+                "`[stability] speed_max` to rank them."
+            )
     lines += [
         "",
         f"EP-optimal set over every evaluated design: {len(front)} designs (`ep_optimal.csv`).",
@@ -458,7 +467,7 @@ def write_report(
                 lines.append(f"- {SHORT[x]} and {SHORT[y]}: rho = {rho:+.2f} ({verdict}).")
     elif len(crits) == 1:
         lines.append(
-            "With one criterion the EP-optimal set is the best design: no trade-off "
+            "With one criterion the EP-optimal set is the best design (and its ties): no trade-off "
             "to show (the pairwise index plots need two disciplines)."
         )
     lines.append("")
@@ -467,7 +476,9 @@ def write_report(
     lines += [
         "## Design variables at the best designs",
         "",
-        "Position between the bounds: 0 = lower, 0.5 = nominal, 1 = upper.",
+        "Position between the bounds: 0 = lower, 0.5 = nominal, 1 = upper. A variable the "
+        "study's models do not see (e.g. a vertical stiffness in a stability-only study) "
+        "drifts wherever the GA leaves it.",
         "",
     ]
     shown = [s for s in plan if s.kind in ("weights", "distance", "utopia") and s.label in results]

@@ -124,7 +124,9 @@ class StabilitySection(_Section):
     """Speed range (m/s), grid and tolerance of the lateral stability analysis."""
 
     speed_min: float = StabilityOptions.speed_min
-    speed_max: float = StabilityOptions.speed_max
+    # above StabilityOptions' 150 m/s: optimized designs pass it (a design stable up to
+    # speed_max is recorded with V_c = speed_max, a lower bound)
+    speed_max: float = 250.0
     n_speeds: int = StabilityOptions.n_speeds
     speed_tolerance: float = 1e-3
     real_part_tolerance: float = StabilityOptions.real_part_tolerance
