@@ -17,6 +17,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TextIO
 
+from railmdo.mdo.progress import _fmt_time
+
 
 class StudyInterrupted(Exception):
     """Ctrl-C: the study stopped after a generation whose checkpoint is written."""
@@ -65,11 +67,7 @@ def _store_rows(path: Path) -> int:
 
 
 def _fmt(seconds: float) -> str:
-    if not math.isfinite(seconds):
-        return "?"
-    m, s = divmod(int(round(seconds)), 60)
-    h, m = divmod(m, 60)
-    return f"{h:d}:{m:02d}:{s:02d}" if h else f"{m:d}:{s:02d}"
+    return _fmt_time(seconds) if math.isfinite(seconds) else "?"
 
 
 class StudyProgress:
