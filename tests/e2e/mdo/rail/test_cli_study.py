@@ -207,3 +207,17 @@ def test_scheduler_without_dask_is_one_line(tmp_path):
     assert out.returncode == 2
     assert out.stderr.startswith("railmdo: error: scheduler 'local:2'")
     assert "railmdo[dask]" in out.stderr and "Traceback" not in out.stderr
+
+
+@pytest.mark.slow
+def test_the_readme_command_runs_the_default_study_within_five_minutes(tmp_path):
+    t = time.monotonic()
+    out = railmdo("run", cwd=tmp_path, timeout=900)
+    elapsed = time.monotonic() - t
+    assert out.returncode == 0, out.stderr
+    (folder,) = (tmp_path / "railmdo-runs").iterdir()
+    assert folder.name.startswith("default-")
+    report = (folder / "report.md").read_text()
+    assert "## Findings" in report and "V_c rose from 84.21 m/s" in report
+    print(f"railmdo run (default study): {elapsed:.0f} s")
+    assert elapsed < 300
