@@ -49,24 +49,60 @@ def main(n_designs: int = 30, generations: int = 6) -> None:
     for d in disciplines:  # warm-up: sessions, nominal curving result
         d.evaluate(designs[0])
     times = {d.name: [] for d in disciplines}
-    totals = []
+    cpu = {d.name: [] for d in disciplines}
+    totals, cpu_totals = [], []
     for x in designs:
-        total = 0.0
+        total = cpu_total = 0.0
         for d in disciplines:
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             d.evaluate(x)
-            dt = time.perf_counter() - t
-            times[d.name].append(dt)
-            total += dt
+            times[d.name].append(time.perf_counter() - t)
+            cpu[d.name].append(time.process_time() - c)
+            total += times[d.name][-1]
+            cpu_total += cpu[d.name][-1]
         totals.append(total)
+        cpu_totals.append(cpu_total)
     per_design = statistics.median(totals)
+    per_design_cpu = statistics.median(cpu_totals)
     print(
         f"\none design on one core, median over {n_designs} random designs: "
-        f"{per_design * 1e3:.1f} ms (target 150 ms with all three)"
+        f"{per_design * 1e3:.1f} ms wall, {per_design_cpu * 1e3:.1f} ms CPU (target 150 ms "
+        "with all three; the CPU time is what the load of a shared machine leaves untouched)"
     )
     for name, ts in times.items():
-        m = statistics.median(ts)
-        print(f"  {name:10s} {m * 1e3:7.1f} ms  ({100 * m / per_design:4.1f} % of a design)")
+        m, mc = statistics.median(ts), statistics.median(cpu[name])
+        print(
+            f"  {name:10s} {m * 1e3:7.1f} ms wall {mc * 1e3:7.1f} ms CPU "
+            f"({100 * m / per_design:4.1f} % of a design)"
+        )
+
+    # steady state on 2 workers: one batch through the core's process pool, after warm-up
+    from railmdo.mdo.evaluator import ProcessPoolEvaluator, Task
+    from railmdo.mdo.formulations import Hybrid
+
+    form = Hybrid().build(disciplines)
+    batch = [
+        dict(zip(names, lo + (hi - lo) * rng.random(len(names)), strict=True))
+        for _ in range(4 * n_designs)
+    ]
+    pool = ProcessPoolEvaluator(form, 2)
+    try:
+
+        def run(xs):
+            tasks = [Task(g, form.task_inputs(g, x)) for x in xs for g in range(len(form.groups))]
+            for _ in pool.run(tasks):
+                pass
+
+        run(batch[:4])  # workers started, sessions built
+        t = time.perf_counter()
+        run(batch[4:])
+        steady = (len(batch) - 4) / (time.perf_counter() - t)
+    finally:
+        pool.close()
+    print(
+        f"\n2 workers, steady state (one batch of {len(batch) - 4} designs): {steady:.1f} "
+        f"designs/s = {100 * steady * per_design / 2:.0f} % of 2 x the one-core rate"
+    )
 
     # a real study on 2 workers: three weight sets sharing one store
     with tempfile.TemporaryDirectory() as tmp:
@@ -84,6 +120,7 @@ def main(n_designs: int = 30, generations: int = 6) -> None:
     asked = sum(n for _, n, _ in sharing(results))
     unique = len(union(list(results.values())))
     rate = computed / wall
+    rate_steady = steady
     print(
         f"\nGA study on 2 workers (3 weight sets, 2 islands x 20, {generations} generations):"
         f" {computed} designs computed in {wall:.1f} s = {rate:.1f} designs/s "
@@ -96,16 +133,29 @@ def main(n_designs: int = 30, generations: int = 6) -> None:
     )
     ws, pop, gen = PAPER
     asked_paper = ws * pop * (gen + 1)
-    # the paper's GA asked for pop x (gen + 1) strings per run; the look-up table and the
-    # shared store skip repeats: project with the fraction of new designs measured here
-    new_fraction = unique / asked
-    hours = asked_paper * new_fraction / rate / 3600
-    hours_all = asked_paper / rate / 3600
+    # the paper's GA asks for pop x (gen + 1) strings per run; the look-up table skips the
+    # repeats within a run (fraction measured on the first run) and the shared store those
+    # across weight sets (measured over all three; with one criterion the three GA runs are
+    # the same search, so that figure is optimistic for the three-discipline study)
+    first = next(iter(results.values()))
+    within = len(first.evaluations) / (2 * 20 * (generations + 1))
+    across = unique / asked
+    hours_within = asked_paper * within / rate_steady / 3600
+    hours_across = asked_paper * within * across / rate_steady / 3600
+    hours_all = asked_paper / rate_steady / 3600
     print(
-        f"\nprojected paper-scale study ({ws} x {pop} x {gen}, {asked_paper} designs asked): "
-        f"{hours:.2f} h on 2 workers with the measured new-design fraction "
-        f"{new_fraction:.2f} ({hours_all:.2f} h if every design were new); the method "
-        f"reports {PAPER_HOURS_PER_RUN} h per run, {ws * PAPER_HOURS_PER_RUN:.0f} h for {ws}"
+        f"\nprojected paper-scale study ({ws} x {pop} x {gen}, {asked_paper} designs asked), "
+        f"2 workers at the steady rate: {hours_within:.2f} h with the within-run new-design "
+        f"fraction {within:.2f} and no sharing between weight sets; {hours_across:.2f} h with "
+        f"the measured sharing ({across:.2f} of the asked designs unique); {hours_all:.2f} h if "
+        f"every design were new. The method reports {PAPER_HOURS_PER_RUN} h per run, "
+        f"{ws * PAPER_HOURS_PER_RUN:.0f} h for {ws}."
+    )
+    quiet = 2 / per_design_cpu  # both cores busy with designs only: an upper bound
+    print(
+        f"on a machine not shared with other work (2 x the one-core CPU rate, "
+        f"{quiet:.0f} designs/s): {asked_paper * within / quiet / 3600:.2f} h without "
+        f"sharing, {asked_paper * within * across / quiet / 3600:.2f} h with it"
     )
     if missing:
         print(f"(projection without {', '.join(missing)}: add their cost per design)")

@@ -477,7 +477,7 @@ def write_report(
         "## Design variables at the best designs",
         "",
         "Position between the bounds: 0 = lower, 0.5 = nominal, 1 = upper. A variable the "
-        "study's models do not see (e.g. a vertical stiffness in a stability-only study) "
+        "study's models do not see (e.g. the car body pitch inertia in a stability-only study) "
         "drifts wherever the GA leaves it.",
         "",
     ]
