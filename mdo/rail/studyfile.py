@@ -14,7 +14,6 @@ Shipped study files live in the top-level ``studies/`` folder (installed as the 
 
 from __future__ import annotations
 
-import math
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -312,7 +311,3 @@ def shipped_text(name: str) -> str:
             f"(shipped: {', '.join(shipped_names())})"
         )
     return resources.files("railmdo.studies").joinpath(f"{name}.toml").read_text()
-
-
-def finite(x: float) -> bool:
-    return math.isfinite(x)
