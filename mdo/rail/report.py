@@ -416,6 +416,9 @@ def write_report(
         lines.append(
             f"- weights nu = {list(ws)} (nu1 C_p, nu2 A_R, nu3 V_c): " + "; ".join(parts) + "."
         )
+        alone = [k for w, k in zip(ws, CRITERIA.values(), strict=True) if w > 0 and k in crits]
+        if len(alone) == 1:  # a single-criterion run: which way each variable went
+            lines.append("  " + _moves(alone[0], best, study))
     for s in plan:
         if s.kind == "distance" and s.label in results:
             r = results[s.label]
@@ -567,6 +570,29 @@ def write_report(
     path = folder / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def _moves(criterion: str, best: Evaluation, study: RailStudy) -> str:
+    """A sentence: where optimizing one criterion alone took each design variable."""
+    groups: dict[str, list[str]] = {}
+    for v in study.design_space.variables:
+        words = direction(position(best.design[v.name], v.lower, v.upper))
+        groups.setdefault(words, []).append(v.name)
+    verb = "Maximizing" if criterion == "critical_speed" else "Minimizing"
+    order = (
+        "at its lower bound",
+        "towards its lower bound",
+        "stayed inside (near nominal)",
+        "towards its upper bound",
+        "at its upper bound",
+    )
+    parts = [
+        f"{', '.join(groups[w])} "
+        + (w.replace("its", "their").replace("bound", "bounds") if len(groups[w]) > 1 else w)
+        for w in order
+        if w in groups
+    ]
+    return f"{verb} {SHORT[criterion]} alone: " + "; ".join(parts) + "."
 
 
 def _good(e: Evaluation, k: str) -> float:

@@ -120,6 +120,7 @@ def test_run_writes_a_complete_run_folder(reference):
     report = (folder / "report.md").read_text()
     assert "store hit rate across runs" in report and "None of the" in report
     assert "k1y" in report and "V_c rose from 84.21 m/s" in report
+    assert "  Maximizing V_c alone: " in report  # one criterion: the variables' directions
     # the weight sets share the store: a stability-only study's three GA runs ask for the
     # same designs (eq. 17 reduces to nu3 V_c~/V_c, and the GA ranks), all read back
     res = outcome(folder)

@@ -81,3 +81,4 @@ def test_pairwise_plots_front_and_trade_offs(tmp_path):
     assert "V_c and A_R: rho = -" in text and "(conflict)" in text
     assert "1 of 41 designs failed" in text and "1 x stability: LinAlgError: #" in text
     assert "V_c rose from 84 m/s" in text
+    assert "alone:" not in text  # three criteria weighted: no single-criterion sentence
