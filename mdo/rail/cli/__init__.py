@@ -4,9 +4,11 @@ One module per command group; each has ``add_parser(subparsers)`` and ``run(args
 
 ``railmdo stability``: critical speed of a vehicle with its critical mode and a root-locus plot.
 ``railmdo inertia``: Pinocchio cross-check of a backend's mass matrix (the inertia report).
-``railmdo check``: the conformance suite on a backend; exits non-zero when a check fails.
+``railmdo check``: the conformance suite on a backend (or ``railmdo check study.toml``: validate
+a study file and evaluate its nominal design); exits non-zero when a check fails.
 ``railmdo backends``: the registered backends, their distributions and capabilities.
 ``railmdo validate``: the validation catalogue (analytic and published cases) on a backend.
+``railmdo run | init | resume | report``: the rail vehicle study (study files, run folders).
 """
 
 from __future__ import annotations
@@ -16,20 +18,22 @@ import sys
 from collections.abc import Sequence
 
 from railmdo.adapters import BackendError
-from railmdo.mdo.rail.cli import backends, checks, stability, validate
+from railmdo.mdo.rail.cli import backends, checks, stability, study, validate
 from railmdo.mdo.rail.cli.common import CliError
+from railmdo.mdo.rail.studyfile import StudyFileError
 from railmdo.vehiclemodels.port import CapabilityError
 from railmdo.vehiclemodels.stability import StabilityInputError
 from railmdo.vehiclemodels.vehicle import VehicleError
 
 #: The command modules, in the order ``railmdo --help`` lists them.
-COMMANDS = (stability, checks, validate, backends)
+COMMANDS = (study, stability, checks, validate, backends)
 
 #: Exceptions that are user errors: one line on stderr, exit status 2, no traceback.
 USER_ERRORS: tuple[type[BaseException], ...] = (
     VehicleError,
     StabilityInputError,
     CliError,
+    StudyFileError,
     CapabilityError,  # a backend lacks what the command needs: names it and what it offers
     BackendError,  # unknown name, an entry point that cannot load, an invalid backend
 )

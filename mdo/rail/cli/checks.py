@@ -26,6 +26,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     add_vehicle_options(p)
     add_backend_option(p)
+    p.add_argument(
+        "study", nargs="?", default=None, help="a study file to validate (and its nominal design)"
+    )
     p.add_argument("--json", action="store_true", help="print a machine-readable result")
     p.set_defaults(run=run_check)
 
@@ -61,6 +64,10 @@ def run_inertia(args: argparse.Namespace) -> int:
 
 
 def run_check(args: argparse.Namespace) -> int:
+    if args.study is not None:  # railmdo check study.toml
+        from railmdo.mdo.rail.cli.study import check_study
+
+        return check_study(args)
     from railmdo.adapters import get_backend
     from railmdo.adapters.conformance import conformance_report, conformance_vehicles
     from railmdo.adapters.testing import backend_agreement
