@@ -120,6 +120,19 @@ class StateMatrixFactory:
         self._minv_k, self._minv_c0, self._minv_cc, self._minv_cg = (
             mk[:, i * n : (i + 1) * n] for i in range(4)
         )
+        self._M, self._k_parts = matrices.M, (matrices.K0, matrices.K_creep)
+        ext = np.longdouble
+        self._ext = (
+            matrices.M.astype(ext),
+            matrices.K0.astype(ext) + matrices.K_creep.astype(ext),
+            *(m.astype(ext) for m in (matrices.C0, matrices.C_creep, matrices.C_gyro)),
+        )
+        self._c0, self._cc, self._cg = matrices.C0, matrices.C_creep, matrices.C_gyro
+        self._abs_m = np.abs(matrices.M)
+        self._abs_k = np.abs(matrices.K0) + np.abs(matrices.K_creep)
+        self._abs_c0, self._abs_cc, self._abs_cg = (
+            np.abs(m) for m in (matrices.C0, matrices.C_creep, matrices.C_gyro)
+        )
         self._a = np.zeros((2 * n, 2 * n))
         self._a[:n, n:] = np.eye(n)
         self._a[n:, :n] = -self._minv_k
@@ -130,17 +143,131 @@ class StateMatrixFactory:
         a[self.n :, self.n :] = -(self._minv_c0 + self._minv_cc / speed + speed * self._minv_cg)
         return a
 
-    def growth(
-        self, speed: float, eigenvalues: np.ndarray | None = None, tolerance: float = 0.0
-    ) -> float:
-        """Largest real part minus the instability threshold at ``speed`` (1/s); > 0 unstable.
+    def solve(self, speed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eigenvalues (1/s), unit state eigenvectors and round-off bounds (1/s) at ``speed``.
 
-        The threshold is ``max(tolerance, 1e-8 max|lambda|)``: eigenvalues carry round-off of
-        the order of the matrix norm times the machine precision (more for the double zero
-        eigenvalues of a free body), which must not read as instability.
+        Eigenvalues whose sign the first bounds leave open are refined by Newton's method on
+        the quadratic eigenproblem with residuals in extended precision (mixed-precision
+        iterative refinement): that removes the eigen-solve's own error, which on a stiff model
+        is far larger than what the matrices can resolve. The bounds are
+        :meth:`round_off_bounds` of the final pairs.
         """
-        w = np.linalg.eigvals(self(speed)) if eigenvalues is None else eigenvalues
-        return float(w.real.max() - max(tolerance, 1e-8 * np.abs(w).max()))
+        w, v = np.linalg.eig(self(speed))  # numpy returns unit-norm eigenvectors
+        n = self.n
+        try:
+            left = np.linalg.inv(v)  # row i: left eigenvector of A, scaled to left_i v_i = 1
+        except np.linalg.LinAlgError:
+            return w, v, np.full(w.shape, np.inf)
+        yh = np.linalg.solve(self._M, left[:, n:].T).T  # QEP left vectors y^H = l_2 M^-1
+        x = v[:n].copy()
+        b = self._bounds(speed, w, x, yh)
+        open_sign = np.nonzero((np.abs(w.real) <= b) & (np.abs(w) > b) & np.isfinite(b))[0]
+        if open_sign.size:
+            w = w.copy()
+            for i in open_sign:
+                lam, xi = self._refine(speed, w[i], x[:, i])
+                bi = self._bounds(speed, np.array([lam]), xi[:, None], yh[i : i + 1])[0]
+                if bi < b[i] and abs(lam - w[i]) <= b[i]:  # the same eigenvalue, better known
+                    w[i], b[i] = lam, bi
+        return w, v, b
+
+    def round_off_bounds(self, speed: float, values: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+        """How far each computed eigenvalue may lie from the model's true one (1/s), per mode.
+
+        First-order perturbation theory of the quadratic eigenproblem
+        ``(lambda^2 M + lambda C + K) x = 0`` with right and left eigenvectors x, y (Tisseur,
+        "Backward error and condition of polynomial eigenvalue problems", 2000):
+        ``|d lambda| <= (|y|^T |r| + eps |y|^T (|lambda|^2 |M| + |lambda| |C| + |K|) |x|)
+        / |y^H (2 lambda M + C) x|``. The first term is the computed pair's residual r (what the
+        eigen-solve and the forming of A(V) left, evaluated in extended precision); the second
+        is what the matrices themselves can resolve when each entry is known to the machine
+        precision eps: it is large for a slow mode of a model with very stiff springs (entries
+        of 1e18 N/m carry errors of hundreds of N/m), small for the stiff modes themselves. A
+        bound is a property of the mode, not of the stiffest eigenvalue. Defective pairs (the
+        double zero eigenvalue of a free body) have no finite first-order bound: ``inf``.
+        """
+        n = self.n
+        try:
+            left = np.linalg.inv(vectors)
+        except np.linalg.LinAlgError:
+            return np.full(values.shape, np.inf)
+        yh = np.linalg.solve(self._M, left[:, n:].T).T
+        return self._bounds(speed, values, vectors[:n], yh)
+
+    def _bounds(
+        self, speed: float, values: np.ndarray, x: np.ndarray, yh: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`round_off_bounds` for right vectors ``x`` (n, m) and left ``yh`` (m, n)."""
+        c = self._c0 + self._cc / speed + speed * self._cg
+        abs_c = self._abs_c0 + self._abs_cc / speed + speed * self._abs_cg
+        residual = np.abs(self._residual(speed, values, x)).astype(float)
+        ay, ax, mag = np.abs(yh), np.abs(x), np.abs(values)
+        with np.errstate(all="ignore"):
+            den = np.abs(np.einsum("ij,ji->i", yh, 2 * values * (self._M @ x) + c @ x))
+            data = (
+                mag**2 * np.einsum("ij,ji->i", ay, self._abs_m @ ax)
+                + mag * np.einsum("ij,ji->i", ay, abs_c @ ax)
+                + np.einsum("ij,ji->i", ay, self._abs_k @ ax)
+            )
+            bounds = (np.einsum("ij,ji->i", ay, residual) + EPS * data) / den
+        return np.where(np.isfinite(bounds), bounds, np.inf)
+
+    def _residual(self, speed: float, values: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """``(lambda^2 M + lambda C + K) x`` in extended precision (long double where the
+        platform has it): in double, the rounding of ``K x`` for stiff K would swamp the true
+        residual of a slow mode."""
+        m, k, c0, cc, cg = self._ext
+        v = np.longdouble(speed)
+        lam, xe = values.astype(np.clongdouble), x.astype(np.clongdouble)
+        return (m @ xe) * lam**2 + ((c0 + cc / v + v * cg) @ xe) * lam + k @ xe
+
+    def _refine(self, speed: float, value: complex, x: np.ndarray) -> tuple[complex, np.ndarray]:
+        """Newton's method on ``Q(lambda) x = 0``, ``e^H x = 1`` (bordered system solved in
+        double, residual in extended precision): a few steps from the eigen-solve's pair."""
+        n = self.n
+        m, k = self._M, self._k_parts[0] + self._k_parts[1]
+        c = self._c0 + self._cc / speed + speed * self._cg
+        x = x / np.linalg.norm(x)
+        e = x.conj()  # normalization e^H x = 1 fixes the eigenvector's scale and phase
+        lam = complex(value)
+        jac = np.zeros((n + 1, n + 1), complex)
+        for _ in range(REFINE_STEPS):
+            r = self._residual(speed, np.array([lam]), x[:, None])[:, 0].astype(complex)
+            jac[:n, :n] = lam**2 * m + lam * c + k
+            jac[:n, n] = (2 * lam * m + c) @ x
+            jac[n, :n] = e
+            try:
+                step = np.linalg.solve(jac, -np.concatenate([r, [e @ x - 1.0]]))
+            except np.linalg.LinAlgError:
+                break
+            x, lam = x + step[:n], lam + step[n]
+            if abs(step[n]) <= EPS * abs(lam):
+                break
+        return lam, x
+
+    def growth(self, speed: float, tolerance: float = 0.0, margin: float = 0.0) -> float:
+        """Largest real part minus ``tolerance`` (1/s) of the modes that are not neutral.
+
+        ``margin`` shifts each real part by that many of its round-off bounds: -1 gives the
+        growth that is certain (> 0: unstable whatever the round-off), +1 the growth that is
+        possible, 0 the computed one. Neutral modes (|lambda| within its bound: a double zero
+        eigenvalue of a free body, say) are left out: round-off cannot make them growth.
+        """
+        w, _, b = self.solve(speed)
+        return _growth(w, b, tolerance, margin)
+
+
+EPS = float(np.finfo(float).eps)
+#: Newton steps of the refinement; it converges quadratically, so a few suffice when it can.
+REFINE_STEPS = 4
+
+
+def _growth(values: np.ndarray, bounds: np.ndarray, tolerance: float, margin: float) -> float:
+    """See :meth:`StateMatrixFactory.growth`; -1e300 when every mode is neutral."""
+    live = np.abs(values) > bounds
+    if not live.any():
+        return -1e300
+    return float((values.real[live] + margin * bounds[live]).max() - tolerance)
 
 
 def _match(
@@ -170,16 +297,25 @@ def track_modes(
     Returns ``values`` (n_speeds, 2n) and ``vectors`` (n_speeds, 2n, 2n): column j of every
     speed belongs to the same branch j. Branches are ordered at the first speed by frequency.
     """
-    values, vectors = [], []
+    values, vectors, _ = _track(factory, speeds)
+    return values, vectors
+
+
+def _track(
+    factory: StateMatrixFactory, speeds: Sequence[float]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`track_modes` plus the round-off bound of every tracked eigenvalue (1/s)."""
+    values, vectors, bounds = [], [], []
     for k, speed in enumerate(speeds):
-        w, v = np.linalg.eig(factory(float(speed)))  # numpy returns unit-norm eigenvectors
+        w, v, b = factory.solve(float(speed))
         if k == 0:
             order = np.lexsort((w.real, w.imag))
         else:
             order = _match(values[-1], vectors[-1], w, v)
         values.append(w[order])
         vectors.append(v[:, order])
-    return np.array(values), np.array(vectors)
+        bounds.append(b[order])
+    return np.array(values), np.array(vectors), np.array(bounds)
 
 
 #: Coordinate groups for mode naming: indices into the 17 lateral coordinates.
@@ -281,6 +417,11 @@ class StabilityResult:
     unstable_at_start : True when the vehicle is already unstable at the lowest speed
     tracked : False when computed with ``track_modes=False``: eigenvalues per speed are then
         sorted by real part (not branches) and labels are empty
+    real_part_bounds : (n_speeds, 34) 1/s, how far round-off may have moved each eigenvalue
+        (see :meth:`StateMatrixFactory.round_off_bounds`), or None
+    indeterminate_range : ``(low, high)`` m/s when round-off prevents a verdict: instability is
+        possible from ``low`` and certain from ``high`` (None: not certain anywhere in the
+        range); ``critical_speed`` is then None. None when the verdict stands.
     """
 
     vehicle: str
@@ -298,6 +439,23 @@ class StabilityResult:
     conicity: float | None = None
     options: StabilityOptions = field(default_factory=StabilityOptions)
     tracked: bool = True
+    real_part_bounds: np.ndarray | None = None
+    indeterminate_range: tuple[float, float | None] | None = None
+
+    @property
+    def indeterminate(self) -> bool:
+        """True when round-off in the model matrices prevents a verdict (see
+        :attr:`indeterminate_range`): a badly conditioned model, e.g. very stiff springs."""
+        return self.indeterminate_range is not None
+
+    @property
+    def verdict(self) -> str:
+        """``"critical speed"``, ``"stable"``, ``"unstable at start"`` or ``"indeterminate"``."""
+        if self.indeterminate:
+            return "indeterminate"
+        if self.critical_speed is not None:
+            return "critical speed"
+        return "unstable at start" if self.unstable_at_start else "stable"
 
     @cached_property
     def labels(self) -> np.ndarray:
@@ -324,13 +482,26 @@ class StabilityResult:
 
     @property
     def branch_names(self) -> list[str]:
-        """One name per branch: its label at V_c if there is one, else at the top speed."""
+        """One name per branch: its label where it is first unstable (at V_c for the critical
+        branch, at the range start when unstable there), else at V_c or the top speed.
+
+        Labels may change along a branch (a hunting mode's creepage grows with speed past V_c):
+        the name is taken where the branch matters, so a legend names the unstable mode as it is
+        where it is unstable.
+        """
         if not self.tracked:
             return ["untracked"] * self.eigenvalues.shape[1]
-        k = -1
+        n = len(self.speeds)
+        k = n - 1
         if self.critical_speed is not None:
-            k = int(np.searchsorted(self.speeds, self.critical_speed).clip(0, len(self.speeds) - 1))
-        return [str(s) for s in self.labels[k]]
+            k = int(np.searchsorted(self.speeds, self.critical_speed).clip(0, n - 1))
+        labels = self.labels
+        unstable = self.eigenvalues.real > self.options.real_part_tolerance
+        names = []
+        for j in range(self.eigenvalues.shape[1]):
+            hits = np.nonzero(unstable[:, j])[0]
+            names.append(str(labels[hits[0] if hits.size else k, j]))
+        return names
 
     def summary(self) -> str:
         """A few human-readable lines."""
@@ -343,6 +514,20 @@ class StabilityResult:
                 f"{head}\ncritical speed: {self.critical_speed:.2f} m/s "
                 f"({self.critical_speed_kmh:.1f} km/h)\ncritical mode: {self.critical_mode}, "
                 f"{self.critical_frequency_hz:.3f} Hz at V_c"
+            )
+        if self.indeterminate:
+            low, high = self.indeterminate_range
+            worst = float(np.abs(self.eigenvalues).max())
+            certain = (
+                f"unstable for certain from {high:.2f} m/s"
+                if high is not None
+                else "not unstable for certain anywhere in the range"
+            )
+            return (
+                f"{head}\ncritical speed: cannot be determined to "
+                f"{self.options.speed_tolerance:g} m/s: round-off in the model matrices "
+                f"(badly conditioned: largest |eigenvalue| {worst:.3g} 1/s, e.g. very stiff "
+                f"springs) leaves the verdict open from {low:.2f} m/s; {certain} (range {rng})"
             )
         if self.unstable_at_start:
             return (
@@ -357,12 +542,17 @@ class StabilityResult:
             "vehicle": self.vehicle,
             "backend": self.backend,
             "conicity": self.conicity,
+            "verdict": self.verdict,
             "critical_speed_m_s": self.critical_speed,
             "critical_speed_km_h": self.critical_speed_kmh,
             "critical_mode": self.critical_mode,
             "critical_frequency_hz": self.critical_frequency_hz,
             "stable_in_range": self.stable_in_range,
             "unstable_at_start": self.unstable_at_start,
+            "indeterminate": self.indeterminate,
+            "indeterminate_range_m_s": (
+                None if self.indeterminate_range is None else list(self.indeterminate_range)
+            ),
             "speed_range_m_s": [float(self.speeds[0]), float(self.speeds[-1])],
         }
 
@@ -420,7 +610,11 @@ class StabilityResult:
 
 
 def _first_unstable(
-    factory: StateMatrixFactory, speeds: np.ndarray, growth: np.ndarray, options: StabilityOptions
+    factory: StateMatrixFactory,
+    speeds: np.ndarray,
+    growth: np.ndarray,
+    options: StabilityOptions,
+    margin: float = 0.0,
 ) -> tuple[float, float] | None:
     """Bracket ``(stable speed, unstable speed)`` around the lowest crossing, or None.
 
@@ -435,7 +629,7 @@ def _first_unstable(
     for k in range(1, stop):
         if growth[k] >= growth[k - 1] and growth[k] >= growth[k + 1]:
             res = minimize_scalar(
-                lambda v: -factory.growth(v, tolerance=options.real_part_tolerance),
+                lambda v: -factory.growth(v, options.real_part_tolerance, margin),
                 bounds=(speeds[k - 1], speeds[k + 1]),
                 method="bounded",
                 options={"xatol": options.speed_tolerance},
@@ -447,47 +641,130 @@ def _first_unstable(
     return None
 
 
+def _first_crossing(
+    factory: StateMatrixFactory,
+    points: Sequence[float],
+    known: dict[float, float],
+    options: StabilityOptions,
+    margin: float,
+) -> float | None:
+    """Lowest speed among increasing ``points`` (refined between them) where the growth with
+    ``margin`` turns positive; None if it stays <= 0. ``known`` caches growth by speed."""
+
+    def g(v: float) -> float:
+        if v not in known:
+            known[v] = factory.growth(v, options.real_part_tolerance, margin)
+        return known[v]
+
+    previous = None
+    for v in points:
+        if g(v) > 0:
+            if previous is None:
+                return float(v)
+            return float(
+                brentq(
+                    lambda u: factory.growth(u, options.real_part_tolerance, margin),
+                    previous,
+                    v,
+                    xtol=options.speed_tolerance / 4,
+                )
+            )
+        previous = v
+    return None
+
+
+def _indeterminate_range(
+    factory: StateMatrixFactory,
+    speeds: np.ndarray,
+    values: np.ndarray,
+    bounds: np.ndarray,
+    options: StabilityOptions,
+    estimate: float | None,
+) -> tuple[float, float | None] | None:
+    """Where round-off leaves the verdict open: (lowest speed at which instability is possible,
+    lowest at which it is certain or None), or None when V_c is settled to ``speed_tolerance``
+    (``estimate``: the computed V_c, None if the computed growth never turns positive)."""
+    tol, dv = options.real_part_tolerance, options.speed_tolerance
+
+    def grid(margin: float) -> dict[float, float]:
+        return {
+            float(v): _growth(w, b, tol, margin)
+            for v, w, b in zip(speeds, values, bounds, strict=True)
+        }
+
+    possible, certain = grid(+1.0), grid(-1.0)
+    if estimate is not None:
+        below = [float(v) for v in speeds if v < estimate - dv]
+        start = max(estimate - dv, float(speeds[0]))
+        low = _first_crossing(factory, [*below, start], possible, options, +1.0)
+        if low is None:
+            stop = min(estimate + dv, float(speeds[-1]))
+            if _first_crossing(factory, [stop], certain, options, -1.0) is not None:
+                return None  # stable for certain below V_c - tol, unstable for certain above
+            low = start
+    else:
+        low = _first_crossing(factory, [float(v) for v in speeds], possible, options, +1.0)
+        if low is None:
+            return None  # stable for certain over the whole range
+    above = [float(v) for v in speeds if v > low]
+    high = _first_crossing(factory, [low, *above], certain, options, -1.0)
+    if high is not None and high <= low:
+        return None  # unstable for certain from the range start
+    return low, high
+
+
 def analyse(
     matrices: LateralMatrices,
     options: StabilityOptions | None = None,
     vehicle_name: str = "",
     conicity: float | None = None,
 ) -> StabilityResult:
-    """Stability analysis of given lateral matrices over the options' speed grid."""
-    options = options or StabilityOptions()
+    """Stability analysis of given lateral matrices over the options' speed grid.
+
+    Each eigenvalue carries its round-off bound (:meth:`StateMatrixFactory.round_off_bounds`).
+    A mode is unstable when its real part exceeds ``real_part_tolerance``; V_c is where the
+    computed growth crosses zero. When the bounds leave the crossing open by more than
+    ``speed_tolerance`` (a badly conditioned, e.g. very stiff, model) no V_c is given: the
+    result is ``indeterminate`` with the speed range where round-off prevents a verdict.
+    """
+    if options is None:
+        options = StabilityOptions()
+    elif not isinstance(options, StabilityOptions):
+        raise StabilityInputError(
+            f"options: must be a StabilityOptions (got {type(options).__name__}); e.g. "
+            f"StabilityOptions(speed_min=5, speed_max=150)"
+        )
     factory = StateMatrixFactory(matrices)
     speeds = options.speeds
+    tol = options.real_part_tolerance
     if options.track_modes:
-        values, vectors = track_modes(factory, speeds)
+        values, vectors, bounds = _track(factory, speeds)
     else:
-        values = np.array(
-            [np.sort_complex(np.linalg.eigvals(factory(float(v))))[::-1] for v in speeds]
-        )
         vectors = None
-    growth = np.array(
-        [
-            factory.growth(float(v), w, options.real_part_tolerance)
-            for v, w in zip(speeds, values, strict=True)
-        ]
-    )
+        solved = [factory.solve(float(v))[::2] for v in speeds]
+        order = [np.argsort(-w.real, kind="stable") for w, _ in solved]
+        values = np.array([w[o] for (w, _), o in zip(solved, order, strict=True)])
+        bounds = np.array([b[o] for (_, b), o in zip(solved, order, strict=True)])
+    growth = np.array([_growth(w, b, tol, 0.0) for w, b in zip(values, bounds, strict=True)])
     first = _first_unstable(factory, speeds, growth, options)
     critical = mode = freq = branch = None
-    unstable_at_start = first is not None and first[1] == speeds[0]
-    if first is not None and not unstable_at_start:
+    if first is not None and first[1] != speeds[0]:
         lo, hi = first
-        critical = brentq(
-            lambda v: factory.growth(v, tolerance=options.real_part_tolerance),
-            lo,
-            hi,
-            xtol=options.speed_tolerance,
-        )
+        critical = brentq(lambda v: factory.growth(v, tol), lo, hi, xtol=options.speed_tolerance)
+    undecided = _indeterminate_range(factory, speeds, values, bounds, options, critical)
+    unstable_at_start = first is not None and first[1] == speeds[0] and undecided is None
+    if undecided is not None:
+        critical = None
+    if critical is not None:
+        lo, hi = first
         # the crossing mode is the least-damped one just past V_c (Brent's root may lie on
         # either side of the crossing; a neutral mode could win exactly at it); its shape is
         # taken there, 0.01 m/s from V_c, its frequency at V_c itself
         past = min(critical + options.speed_tolerance, hi)
-        w, v = np.linalg.eig(factory(past))
-        top = int(np.argmax(w.real + 1e-12 * np.sign(w.imag)))  # upper half-plane member
-        if w[top].imag < 0:
+        w, v, b = factory.solve(past)
+        live = np.abs(w) > b
+        top = int(np.argmax(np.where(live, w.real + 1e-12 * np.sign(w.imag), -np.inf)))
+        if w[top].imag < 0:  # its upper half-plane member
             top = int(np.argmin(np.abs(w - w[top].conjugate())))
         at_vc = np.linalg.eigvals(factory(critical))
         w_c = at_vc[int(np.argmin(np.abs(at_vc - w[top])))]
@@ -508,11 +785,13 @@ def analyse(
         critical_mode=mode,
         critical_frequency_hz=None if freq is None else float(freq),
         critical_branch=branch,
-        stable_in_range=first is None,
+        stable_in_range=first is None and undecided is None,
         unstable_at_start=bool(unstable_at_start),
         conicity=conicity,
         options=options,
         tracked=options.track_modes,
+        real_part_bounds=bounds,
+        indeterminate_range=undecided,
     )
 
 
