@@ -177,3 +177,50 @@ def test_sway_and_hunting_names_follow_the_physics(matrices):
         hunting = upper & np.char.endswith(names.astype(str), "hunting")
         assert hunting.any() and freq[hunting].max() < 10.0
         assert np.any(upper & (names == "bogie lateral/yaw"))
+
+
+def _synthetic(k, c0, cg) -> LateralMatrices:
+    """Uncoupled unit masses: stiffness k, damping c0 + V cg for the first coordinates (lists),
+    the rest of the 17 (mode names need them) well-damped 4 N/m, 2 N s/m oscillators."""
+    n = 17
+    pad = n - len(k)
+    k, c0, cg = [*k, *[4.0] * pad], [*c0, *[2.0] * pad], [*cg, *[0.0] * pad]
+    z = np.zeros((n, n))
+    return LateralMatrices(
+        tuple(f"q{i}" for i in range(n)),
+        np.eye(n),
+        np.diag(k),
+        np.diag(c0),
+        z,
+        z,
+        np.diag(cg),
+        "synthetic",
+    )
+
+
+def test_slow_mode_growth_is_not_hidden_by_a_stiff_mode():
+    """A 1e16 N/m oscillator beside a slow one whose damping 0.01 - 0.001 V turns negative at
+    10 m/s: the old threshold 1e-8 max|lambda| = 1 1/s called this stable over 5-30 m/s."""
+    r = analyse(_synthetic([1e16, 1.0], [1.0, 0.01], [0.0, -0.001]), StabilityOptions(5, 30))
+    assert r.verdict == "critical speed"
+    assert r.critical_speed == pytest.approx(10.0, abs=0.01)
+    # each mode has its own bound: the slow one's is tiny, the stiff one's is its own size
+    assert r.real_part_bounds[0, np.argmin(np.abs(r.eigenvalues[0]))] < 1e-12
+
+
+def test_double_zero_of_a_free_body_is_not_instability():
+    """A free mass (no stiffness, no damping: a double zero eigenvalue) beside a damped one."""
+    r = analyse(_synthetic([0.0, 4.0], [0.0, 1.0], [0.0, 0.0]), StabilityOptions(5, 30))
+    assert r.verdict == "stable" and r.stable_in_range and not r.indeterminate
+
+
+def test_nearly_free_body_is_not_instability():
+    """A mass on a spring of 1e-30 N/m beside a 1e12 N/m one: eigenvalues +-1e-15 i, far below
+    what the matrices resolve, must read as neutral, not as growth or as indeterminate."""
+    r = analyse(_synthetic([1e-30, 1e12], [0.0, 1e3], [0.0, 0.0]), StabilityOptions(5, 30))
+    assert r.verdict == "stable", r.summary()
+
+
+def test_options_must_be_stability_options(matrices):
+    with pytest.raises(StabilityInputError, match="options: must be a StabilityOptions"):
+        analyse(matrices, {"speed_min": 5})
