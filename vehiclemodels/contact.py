@@ -97,17 +97,60 @@ def hertz_mn(theta: float) -> tuple[float, float]:
     Exact, from the complete elliptic integrals K(e), E(e) of the ellipse eccentricity e:
     B/A = ((1/(1-e^2)) E - K) / (K - E) with A <= B, m^3 = 2 E / (pi (1 - e^2)), n = m sqrt(1-e^2).
     """
+    if not 0.0 < theta <= math.pi / 2:
+        raise ValueError(f"theta: must be > 0 and <= pi/2 rad (got {theta!r}); 0 is line contact")
     ratio_target = (1 + math.cos(theta)) / (1 - math.cos(theta))  # B/A >= 1
     if ratio_target - 1.0 < 1e-12:
         return 1.0, 1.0
 
     def ratio(e2: float) -> float:
-        k, e = ellipk(e2), ellipe(e2)
-        return (e / (1 - e2) - k) / (k - e) - ratio_target
+        return _curvature_ratio(e2) - ratio_target
 
     e2 = brentq(ratio, 1e-12, 1 - 1e-15, xtol=1e-15, rtol=1e-14)
     m = (2 * ellipe(e2) / (math.pi * (1 - e2))) ** (1 / 3)
     return m, m * math.sqrt(1 - e2)
+
+
+def _curvature_ratio(e2: float) -> float:
+    """B/A (>= 1) of the Hertz ellipse with eccentricity squared ``e2``."""
+    k, e = ellipk(e2), ellipe(e2)
+    return (e / (1 - e2) - k) / (k - e)
+
+
+@cache
+def max_curvature_ratio() -> float:
+    """Largest ratio of the principal curvature sums whose Hertz ellipse Kalker's table covers:
+    the table's smallest semi-axis ratio g_min gives e^2 = 1 - g_min^2."""
+    g_min = float(kalker_table()[0].min())
+    return _curvature_ratio(1.0 - g_min**2)
+
+
+def hertz_domain_error(vehicle: Vehicle) -> str | None:
+    """Why the wheel and rail curvatures are outside the contact model, or None.
+
+    Kalker's coefficients are tabulated for semi-axis ratios g_min <= a/b <= 1/g_min; the ratio
+    of the curvature sums along (1/(2 r0)) and across ((1/R_wheel + 1/R_rail)/2) fixes it, so
+    their ratio must stay within :func:`max_curvature_ratio`. Explicit f11, f22, f23 skip Hertz.
+    """
+    wr = vehicle.wheel_rail
+    if wr.f11 is not None:
+        return None
+    along = 0.5 / vehicle.wheelset.wheel_radius
+    across = 0.5 * (1.0 / wr.wheel_transverse_radius + 1.0 / wr.rail_crown_radius)
+    limit = max_curvature_ratio()
+    ratio = max(along, across) / min(along, across) if min(along, across) > 0 else math.inf
+    if ratio <= limit:
+        return None
+    g_min = float(kalker_table()[0].min())
+    return (
+        "wheel_rail.rail_crown_radius, wheel_rail.wheel_transverse_radius: with "
+        f"wheelset.wheel_radius {vehicle.wheelset.wheel_radius:g} m the curvature sums across "
+        f"((1/R_wheel + 1/R_rail)/2 = {across:.3g} 1/m) and along (1/(2 r0) = {along:.3g} 1/m) "
+        f"must be within a factor {limit:.4g} of each other, the Hertz ellipses "
+        f"(a/b from {g_min:g} to {1 / g_min:g}) Kalker's creep table covers (got rail crown "
+        f"radius {wr.rail_crown_radius:g} m, wheel transverse radius "
+        f"{wr.wheel_transverse_radius:g} m); or give f11, f22, f23 explicitly"
+    )
 
 
 def hertz_contact(

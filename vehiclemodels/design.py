@@ -11,6 +11,7 @@ shifts the bump-stop force table with it (the table describes contact beyond the
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -172,6 +173,7 @@ class DesignSpace:
                 DesignVariable(n, spec.unit, spec.group, value, lo, hi, spec.description)
             )
         self.variables: tuple[DesignVariable, ...] = tuple(variables)
+        self._by_name = {v.name: v for v in self.variables}
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -200,14 +202,29 @@ class DesignSpace:
                     f"{', '.join(self.names)}"
                 )
             values = {v.name: v.nominal for v in self.variables}
-            values.update({k: float(x) for k, x in design.items()})
+            values.update({k: self._number(k, x) for k, x in design.items()})
             return values
-        x = np.asarray(design, float).ravel()
+        if isinstance(design, (str, bytes)) or not hasattr(design, "__len__"):
+            raise VehicleError(
+                f"design: must be a vector of {len(self.variables)} numbers or a mapping "
+                f"name -> value (got {type(design).__name__})"
+            )
+        x = np.asarray(design, dtype=object).ravel()
         if x.size != len(self.variables):
             raise VehicleError(
                 f"design vector: expected {len(self.variables)} values (got {x.size})"
             )
-        return dict(zip(self.names, map(float, x), strict=True))
+        return {n: self._number(n, value) for n, value in zip(self.names, x, strict=True)}
+
+    def _number(self, name: str, value: object) -> float:
+        """``value`` as a float, or a :class:`VehicleError` naming the variable and its range."""
+        if isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)):
+            return float(value)
+        v = self._by_name[name]
+        raise VehicleError(
+            f"design variable {name}: must be a number within [{v.lower:g}, {v.upper:g}] {v.unit} "
+            f"(got {type(value).__name__} {value!r})"
+        )
 
     def check(self, values: Mapping[str, float], tolerance: float = 1e-9) -> None:
         """Raise :class:`VehicleError` naming the first value outside its bounds."""

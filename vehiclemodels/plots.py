@@ -19,11 +19,40 @@ def _figure(**kwargs):
     return Figure(**kwargs)
 
 
+#: The file a plot goes to when given a folder, and the format of a name without a suffix.
+DEFAULT_PLOT_NAME = "stability.png"
+
+
+def supported_formats() -> tuple[str, ...]:
+    """File suffixes (without the dot) matplotlib can write, e.g. ``("eps", "pdf", "png", ...)``."""
+    return tuple(sorted(_figure().canvas.get_supported_filetypes()))
+
+
+def figure_file(path: str | Path) -> Path:
+    """The file a figure saved to ``path`` lands in: ``DIR/stability.png`` for an existing
+    folder, ``name.png`` for a name without a suffix (matplotlib's own rule), else ``path``.
+
+    Raises ``ValueError`` naming the supported formats when the suffix is not one of them.
+    """
+    path = Path(path)
+    if path.is_dir():
+        return path / DEFAULT_PLOT_NAME
+    if not path.suffix:
+        return path.with_name(path.name + ".png")
+    fmt = path.suffix[1:].lower()
+    if fmt not in supported_formats():
+        raise ValueError(
+            f"{path}: unsupported plot format {fmt!r}; supported: {', '.join(supported_formats())}"
+        )
+    return path
+
+
 def stability_figure(result: StabilityResult, path: str | Path | None = None):
     """Root locus (frequency vs real part, coloured by speed) and damping ratio vs speed.
 
     Branches in the upper half-plane at most speeds are drawn; the critical speed is marked.
-    Returns the figure; saves it as PNG when ``path`` is given.
+    Returns the figure; saves it when ``path`` is given (see :func:`figure_file` for the file
+    a folder or a name without a suffix gives; the suffix picks the format).
     """
     from matplotlib import colormaps
 
@@ -95,6 +124,10 @@ def stability_figure(result: StabilityResult, path: str | Path | None = None):
             f"V_c = {result.critical_speed:.2f} m/s "
             f"({result.critical_speed_kmh:.1f} km/h), {result.critical_mode}"
         )
+    elif result.indeterminate:
+        low, high = result.indeterminate_range
+        ax_damp.axvspan(low, result.speeds[-1] if high is None else high, color="0.85")
+        ax_damp.set_title(f"V_c indeterminate (round-off): verdict open from {low:.2f} m/s")
     else:
         ax_damp.set_title(
             "no critical speed in range"
@@ -103,5 +136,5 @@ def stability_figure(result: StabilityResult, path: str | Path | None = None):
         )
     fig.suptitle(f"lateral stability: {result.vehicle} ({result.backend})")
     if path is not None:
-        fig.savefig(Path(path), dpi=110)
+        fig.savefig(figure_file(path), dpi=110)
     return fig

@@ -16,7 +16,7 @@ import json
 import math
 import numbers
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from railmdo.vehiclemodels.layout import LATERAL_COORDINATES
 from railmdo.vehiclemodels.port import Backend, Capability, LateralMatrices, require
-from railmdo.vehiclemodels.vehicle import Vehicle
+from railmdo.vehiclemodels.vehicle import Vehicle, VehicleError
 from scipy.optimize import brentq, linear_sum_assignment, minimize_scalar
 
 KMH_PER_MS = 3.6
@@ -32,6 +32,28 @@ KMH_PER_MS = 3.6
 
 class StabilityInputError(ValueError):
     """Stability options outside their allowed range."""
+
+
+#: Largest speed grid: the tracked eigenvectors take 18.5 kB per speed (34 x 34 complex), so
+#: 5000 speeds hold about 90 MB; beyond that a grid only costs memory and time.
+MAX_N_SPEEDS = 5000
+
+
+def _option(default: Any, unit: str, low: float, high: float | None, *, strict_low: bool) -> Any:
+    """A StabilityOptions field with its unit and allowed range, declared once."""
+    meta = {"unit": unit, "low": low, "high": high, "strict_low": strict_low}
+    return field(default=default, metadata=meta)
+
+
+def option_range(name: str) -> str:
+    """The allowed range of a :class:`StabilityOptions` field in words, e.g. ``">= 3 and <=
+    5000"``: what error messages and the command-line help say."""
+    meta = next(f.metadata for f in fields(StabilityOptions) if f.name == name)
+    parts = [f"{'>' if meta['strict_low'] else '>='} {meta['low']:g}"]
+    if meta["high"] is not None:
+        parts.append(f"<= {meta['high']:g}")
+    unit = f" {meta['unit']}" if meta["unit"] else ""
+    return " and ".join(parts) + unit
 
 
 @dataclass(frozen=True)
@@ -43,57 +65,49 @@ class StabilityOptions:
     speed_min, speed_max
         Speed range in m/s, ``0 < speed_min < speed_max <= 500``.
     n_speeds
-        Grid points for tracking and bracketing (>= 3).
+        Grid points for tracking and bracketing (an integer, 3 to :data:`MAX_N_SPEEDS`).
     speed_tolerance
-        Absolute tolerance on the critical speed in m/s (> 0).
+        Absolute tolerance on the critical speed in m/s (> 0). When round-off in the model
+        matrices cannot settle V_c to this tolerance, the result is indeterminate.
     real_part_tolerance
-        A real part above this (1/s) counts as unstable (>= 0); it keeps round-off on neutral
-        modes from reading as instability.
+        A real part above this (1/s) counts as unstable (>= 0). Round-off is accounted for per
+        mode (see :meth:`StateMatrixFactory.round_off_bounds`), not by this tolerance.
     track_modes
         Track every branch over the whole grid (root locus, labels per speed). When False, the
         grid is only bracketed with eigenvalues (no eigenvectors) and the crossing mode is
         identified at V_c alone: the faster path an optimizer needs.
     """
 
-    speed_min: float = 5.0
-    speed_max: float = 150.0
-    n_speeds: int = 20
-    speed_tolerance: float = 0.01
-    real_part_tolerance: float = 1e-6
+    speed_min: float = _option(5.0, "m/s", 0.0, 500.0, strict_low=True)
+    speed_max: float = _option(150.0, "m/s", 0.0, 500.0, strict_low=True)
+    n_speeds: int = _option(20, "", 3, MAX_N_SPEEDS, strict_low=False)
+    speed_tolerance: float = _option(0.01, "m/s", 0.0, None, strict_low=True)
+    real_part_tolerance: float = _option(1e-6, "1/s", 0.0, None, strict_low=False)
     track_modes: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("speed_min", "speed_max", "speed_tolerance", "real_part_tolerance"):
-            value = getattr(self, name)
-            if not isinstance(value, numbers.Real) or isinstance(value, bool):
-                raise StabilityInputError(f"{name}: must be a number (got {value!r})")
-        if not isinstance(self.n_speeds, numbers.Integral) or isinstance(self.n_speeds, bool):
-            raise StabilityInputError(f"n_speeds: must be an integer >= 3 (got {self.n_speeds!r})")
-        checks = [
-            ("speed_min", self.speed_min, 0.0 < self.speed_min <= 500.0, "> 0 and <= 500 m/s"),
-            (
-                "speed_max",
-                self.speed_max,
-                self.speed_min < self.speed_max <= 500.0,
-                f"> speed_min ({self.speed_min:g}) and <= 500 m/s",
-            ),
-            (
-                "n_speeds",
-                self.n_speeds,
-                self.n_speeds >= 3,
-                "an integer >= 3",
-            ),
-            ("speed_tolerance", self.speed_tolerance, self.speed_tolerance > 0, "> 0 m/s"),
-            (
-                "real_part_tolerance",
-                self.real_part_tolerance,
-                self.real_part_tolerance >= 0,
-                ">= 0 1/s",
-            ),
-        ]
-        for name, value, ok, allowed in checks:
-            if not (ok and math.isfinite(value)):
-                raise StabilityInputError(f"{name}: must be {allowed} (got {value!r})")
+        for f in fields(self):
+            if "unit" not in f.metadata:
+                continue
+            value, meta = getattr(self, f.name), f.metadata
+            integer = f.type in (int, "int")
+            kind = numbers.Integral if integer else numbers.Real
+            allowed = ("an integer " if integer else "") + option_range(f.name)
+            if not isinstance(value, kind) or isinstance(value, bool):
+                raise StabilityInputError(f"{f.name}: must be {allowed} (got {value!r})")
+            low, high = meta["low"], meta["high"]
+            ok = math.isfinite(value) and (value > low if meta["strict_low"] else value >= low)
+            if not (ok and (high is None or value <= high)):
+                raise StabilityInputError(f"{f.name}: must be {allowed} (got {value!r})")
+        if not self.speed_max > self.speed_min:
+            raise StabilityInputError(
+                f"speed_max: must be > speed_min ({self.speed_min:g}) and <= 500 m/s "
+                f"(got {self.speed_max!r})"
+            )
+        if not isinstance(self.track_modes, (bool, np.bool_)):
+            raise StabilityInputError(
+                f"track_modes: must be True or False (got {self.track_modes!r})"
+            )
 
     @property
     def speeds(self) -> np.ndarray:
@@ -809,6 +823,11 @@ def critical_speed(
     options
         Speed range (m/s), grid and tolerances.
     """
+    if not isinstance(vehicle, Vehicle):
+        raise VehicleError(
+            f"vehicle: must be a Vehicle (got {type(vehicle).__name__} {vehicle!r}); e.g. "
+            f"railmdo.vehiclemodels.vehicle.load_vehicle('he_mcphee_2005')"
+        )
     if not isinstance(backend, Backend):
         raise TypeError(
             f"backend: expected a Backend object such as railmdo.adapters.get_backend('exudyn') "

@@ -121,10 +121,19 @@ class RigidBody:
 
     def validate(self, section: str) -> None:
         _check_fields(self, section)
-        if np.linalg.eigvalsh(self.inertia).min() <= 0.0:
+        principal = np.linalg.eigvalsh(self.inertia)
+        if principal.min() <= 0.0:
             raise VehicleError(
                 f"{section}: inertia tensor must be positive definite "
-                f"(eigenvalues {np.linalg.eigvalsh(self.inertia)} kg m^2)"
+                f"(eigenvalues {principal} kg m^2)"
+            )
+        # I1 + I2 >= I3 for every body (equality: a flat one); round-off allowance 1e-9
+        if principal[0] + principal[1] < principal[2] * (1.0 - 1e-9):
+            raise VehicleError(
+                f"{section}.Ixx/Iyy/Izz: principal moments of inertia "
+                f"{', '.join(f'{p:g}' for p in principal)} kg m^2 break the triangle inequality "
+                f"I1 + I2 >= I3 that every rigid body's moments satisfy: no mass distribution "
+                f"has them"
             )
 
 
@@ -282,6 +291,20 @@ class Vehicle:
                 part.validate(section)
             else:
                 _check_fields(part, section)
+        lam_r0 = self.wheel_rail.conicity * self.wheelset.wheel_radius
+        if not self.wheelset.contact_semi_distance > lam_r0:
+            raise VehicleError(
+                "wheelset.contact_semi_distance: must be > wheel_rail.conicity * "
+                f"wheelset.wheel_radius = {lam_r0:g} m (conical wheels roll by lambda y / "
+                "(a - lambda r0): a <= lambda r0 has no meaning) "
+                f"(got {self.wheelset.contact_semi_distance:g} m with conicity "
+                f"{self.wheel_rail.conicity:g} and wheel radius {self.wheelset.wheel_radius:g} m)"
+            )
+        from railmdo.vehiclemodels.contact import hertz_domain_error  # contact imports vehicle
+
+        problem = hertz_domain_error(self)
+        if problem is not None:
+            raise VehicleError(problem)
         if not self.geometry.bogie_semi_wheelbase < self.geometry.bogie_pivot_semi_spacing:
             raise VehicleError(
                 "geometry.bogie_semi_wheelbase: must be < geometry.bogie_pivot_semi_spacing "
@@ -393,17 +416,39 @@ def _section_from_dict(section: str, data: Any) -> Any:
                 raise VehicleError(
                     f"{section}.{name}: must be a list of numbers in {unit} (got {list(value)!r})"
                 )
-            value = tuple(float(v) for v in value)
+            value = tuple(_to_float(f"{section}.{name}", v, unit) for v in value)
         elif _is_number(value):
-            value = float(value)
+            meta = known[name].metadata
+            value = _to_float(f"{section}.{name}", value, _range_text(meta) if meta else "")
         kwargs[name] = value
     return cls(**kwargs)
 
 
+def _to_float(name: str, value: Any, allowed: str) -> float:
+    """``float(value)``; an integer beyond the float range is a :class:`VehicleError`."""
+    try:
+        return float(value)
+    except OverflowError:
+        digits = len(str(abs(int(value))))
+        raise VehicleError(
+            f"{name}: must be {allowed or 'a finite number'} (got an integer of {digits} digits, "
+            f"beyond the float range of about 1.8e308)"
+        ) from None
+
+
 def vehicle_from_dict(data: Mapping[str, Any]) -> Vehicle:
     """Build a validated :class:`Vehicle` from nested mappings (the TOML schema)."""
+    if not isinstance(data, Mapping):
+        raise VehicleError(f"vehicle: must be a mapping of sections (got {type(data).__name__})")
     data = dict(data)
-    meta = data.pop("meta", {}) or {}
+    meta = data.pop("meta", {})
+    if meta is None:
+        meta = {}
+    if not isinstance(meta, Mapping):
+        raise VehicleError(
+            f"meta: must be a table with the fields name, gauge (got {type(meta).__name__} "
+            f"{meta!r})"
+        )
     name = data.pop("name", meta.get("name", "vehicle"))
     gauge = data.pop("gauge", meta.get("gauge", 1.435))
     unknown_meta = sorted(set(meta) - {"name", "gauge"})
@@ -424,7 +469,7 @@ def vehicle_from_dict(data: Mapping[str, Any]) -> Vehicle:
         parts[section] = _section_from_dict(section, data[section])
     if not isinstance(name, str):
         raise VehicleError(f"meta.name: must be a string (got {name!r})")
-    if not _is_number(gauge) or not 0.5 < gauge < 2.0:
+    if not _is_number(gauge) or not 0.5 < _to_float("meta.gauge", gauge, "> 0.5 and < 2 m") < 2.0:
         raise VehicleError(f"meta.gauge: must be > 0.5 and < 2 m (got {gauge!r})")
     return Vehicle(name=str(name), gauge=float(gauge), **parts)
 
@@ -477,9 +522,29 @@ def load_vehicle(source: str | Path) -> Vehicle:
     """
     if isinstance(source, str) and source in PRESETS:
         return vehicle_from_dict(_resolve(_preset_dict(source), source))
+    if not isinstance(source, (str, Path)):
+        raise VehicleError(
+            f"vehicle: must be a preset name ({', '.join(PRESETS)}) or a path to a TOML file "
+            f"(got {type(source).__name__} {source!r})"
+        )
     path = Path(source)
     if not path.is_file():
+        if isinstance(source, Path) and str(source) in PRESETS:
+            raise VehicleError(
+                f"vehicle: no file {str(source)!r}: a Path names a file; for the preset pass its "
+                f"name as a string, load_vehicle({str(source)!r})"
+            )
+        what = "a folder, not a file" if path.is_dir() else "no such file"
         raise VehicleError(
-            f"vehicle: {str(source)!r} is neither a preset ({', '.join(PRESETS)}) nor a file"
+            f"vehicle: {str(source)!r} is neither a preset ({', '.join(PRESETS)}) nor a file "
+            f"({what})"
         )
-    return vehicle_from_dict(_resolve(_read_toml(path.read_text(), str(path)), str(path)))
+    raw = path.read_bytes()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise VehicleError(
+            f"{path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}): a "
+            f"vehicle file is TOML, which must be UTF-8 (save it as UTF-8; comments too)"
+        ) from None
+    return vehicle_from_dict(_resolve(_read_toml(text, str(path)), str(path)))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 
 from railmdo.mdo.rail.cli.common import (
@@ -12,7 +13,15 @@ from railmdo.mdo.rail.cli.common import (
     add_vehicle_options,
     vehicle_from_args,
 )
-from railmdo.vehiclemodels.stability import KMH_PER_MS, StabilityInputError, StabilityOptions
+from railmdo.vehiclemodels.stability import (
+    KMH_PER_MS,
+    StabilityInputError,
+    StabilityOptions,
+    option_range,
+)
+
+#: Command-line option of each StabilityOptions field the command sets directly.
+_OPTION_OF = {"n_speeds": "--n-speeds", "speed_tolerance": "--speed-tolerance"}
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -33,7 +42,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--n-speeds",
         type=int,
         default=StabilityOptions.n_speeds,
-        help="speed grid points for tracking and bracketing (>= 3)",
+        help="speed grid points for tracking and bracketing "
+        f"({option_range('n_speeds')}; default {StabilityOptions.n_speeds})",
+    )
+    st.add_argument(
+        "--speed-tolerance",
+        type=float,
+        default=StabilityOptions.speed_tolerance,
+        help=f"tolerance on the critical speed ({option_range('speed_tolerance')}; default "
+        f"{StabilityOptions.speed_tolerance:g}); a model whose round-off cannot settle V_c to it "
+        "is reported as indeterminate",
     )
     add_backend_option(st)
     st.add_argument("--json", action="store_true", help="print a machine-readable result")
@@ -42,18 +60,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--plot",
         default=Path("stability.png"),
         type=Path,
-        help="PNG file for the root locus / damping plot (default: stability.png in the "
-        "current folder)",
+        help="file for the root locus / damping plot, its suffix giving the format (PNG when it "
+        "has none; stability.png inside a folder); default: stability.png in the current folder",
     )
     plot.add_argument("--no-plot", action="store_true", help="write no plot")
     st.add_argument("--csv", type=Path, default=None, help="write the root-locus table as CSV")
     st.set_defaults(run=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    from railmdo.adapters import get_backend
-    from railmdo.vehiclemodels.stability import critical_speed
-
+def _options(args: argparse.Namespace) -> StabilityOptions:
     if args.speed_range_kmh is not None:
         lo, hi = (v / KMH_PER_MS for v in args.speed_range_kmh)
     elif args.speed_range is not None:
@@ -61,31 +76,84 @@ def run(args: argparse.Namespace) -> int:
     else:
         lo, hi = StabilityOptions.speed_min, StabilityOptions.speed_max
     try:
-        options = StabilityOptions(speed_min=lo, speed_max=hi, n_speeds=args.n_speeds)
+        return StabilityOptions(
+            speed_min=lo,
+            speed_max=hi,
+            n_speeds=args.n_speeds,
+            speed_tolerance=args.speed_tolerance,
+        )
     except StabilityInputError as exc:
+        field = str(exc).split(":", 1)[0]
+        if field in _OPTION_OF:
+            raise CliError(f"{_OPTION_OF[field]}{str(exc)[len(field) :]}") from exc
         if args.speed_range_kmh is None:
-            raise
+            raise CliError(f"--speed-range {lo:g} {hi:g}: {exc}") from exc
         raise CliError(
             f"--speed-range-kmh {args.speed_range_kmh[0]:g} "
             f"{args.speed_range_kmh[1]:g}: {exc} (km/h values are converted to m/s)"
         ) from exc
-    for path in (None if args.no_plot else args.plot, args.csv):
-        if path is not None and not path.resolve().parent.is_dir():
-            raise CliError(f"{path}: the folder {path.resolve().parent} does not exist")
-    vehicle = vehicle_from_args(args)  # validated before any model is built
-    result = critical_speed(vehicle, get_backend(args.backend), options)
+
+
+def _writable(option: str, path: Path) -> Path:
+    """Check, before any computation, that ``path`` can be written: a file (not a folder) in
+    an existing, writable folder. The probe creates the file and removes it again if it was
+    not there (only an open tells for special file systems such as /proc)."""
+    if path.is_dir():
+        raise CliError(f"{option} {path}: is a folder; give a file name")
+    folder = path.resolve().parent
+    if not folder.is_dir():
+        raise CliError(f"{option} {path}: the folder {folder} does not exist")
+    existed = path.exists()
+    try:
+        with path.open("ab"):
+            pass
+    except OSError as exc:
+        raise CliError(f"{option} {path}: cannot be written ({exc.strerror or exc})") from exc
+    if not existed:
+        os.unlink(path)
+    return path
+
+
+def _write(option: str, path: Path, write) -> None:
+    """Run ``write(path)``; a failure becomes one line naming the option and the file."""
+    try:
+        write(path)
+    except OSError as exc:
+        raise CliError(
+            f"{option} {path}: writing failed ({exc.strerror or exc}); the result above is complete"
+        ) from exc
+
+
+def run(args: argparse.Namespace) -> int:
+    from railmdo.adapters import get_backend
+    from railmdo.vehiclemodels.plots import figure_file
+    from railmdo.vehiclemodels.stability import critical_speed
+
+    options = _options(args)
+    # every output is checked before the computation: nothing computed is lost to a bad path
     plot_path = None
     if not args.no_plot:
-        plot_path = args.plot
-        result.plot(plot_path)
-    if args.csv is not None:
-        result.to_csv(args.csv)
+        try:
+            plot_path = _writable("--plot", figure_file(args.plot))
+        except ValueError as exc:
+            raise CliError(f"--plot {exc}") from exc
+    csv_path = None if args.csv is None else _writable("--csv", args.csv)
+    vehicle = vehicle_from_args(args)  # validated before any model is built
+    result = critical_speed(vehicle, get_backend(args.backend), options)
+    # the result first: a failing write afterwards loses nothing
     if args.json:
         out = result.to_json_dict()
         out["plot"] = None if plot_path is None else str(plot_path)
-        print(json.dumps(out, indent=2))
+        out["csv"] = None if csv_path is None else str(csv_path)
+        print(json.dumps(out, indent=2), flush=True)
     else:
-        print(result.summary())
-        if plot_path is not None:
+        print(result.summary(), flush=True)
+    if plot_path is not None:
+        _write("--plot", plot_path, result.plot)
+        if not args.json:
             print(f"plot: {plot_path}")
+    if csv_path is not None:
+        _write("--csv", csv_path, result.to_csv)
+        if not args.json:
+            print(f"csv: {csv_path}")
     return 0
