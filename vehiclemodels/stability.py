@@ -135,6 +135,7 @@ class StateMatrixFactory:
             mk[:, i * n : (i + 1) * n] for i in range(4)
         )
         self._M, self._k_parts = matrices.M, (matrices.K0, matrices.K_creep)
+        self._k = matrices.K0 + matrices.K_creep
         ext = np.longdouble
         self._ext = (
             matrices.M.astype(ext),
@@ -174,10 +175,11 @@ class StateMatrixFactory:
             return w, v, np.full(w.shape, np.inf)
         yh = np.linalg.solve(self._M, left[:, n:].T).T  # QEP left vectors y^H = l_2 M^-1
         x = v[:n].copy()
-        b = self._bounds(speed, w, x, yh)
+        b = self._bounds(speed, w, x, yh, extended=False)
         open_sign = np.nonzero((np.abs(w.real) <= b) & (np.abs(w) > b) & np.isfinite(b))[0]
         if open_sign.size:
             w = w.copy()
+            b[open_sign] = self._bounds(speed, w[open_sign], x[:, open_sign], yh[open_sign])
             for i in open_sign:
                 lam, xi = self._refine(speed, w[i], x[:, i])
                 bi = self._bounds(speed, np.array([lam]), xi[:, None], yh[i : i + 1])[0]
@@ -209,12 +211,23 @@ class StateMatrixFactory:
         return self._bounds(speed, values, vectors[:n], yh)
 
     def _bounds(
-        self, speed: float, values: np.ndarray, x: np.ndarray, yh: np.ndarray
+        self,
+        speed: float,
+        values: np.ndarray,
+        x: np.ndarray,
+        yh: np.ndarray,
+        extended: bool = True,
     ) -> np.ndarray:
-        """:meth:`round_off_bounds` for right vectors ``x`` (n, m) and left ``yh`` (m, n)."""
+        """:meth:`round_off_bounds` for right vectors ``x`` (n, m) and left ``yh`` (m, n).
+
+        ``extended=False`` evaluates the residual in double: cheaper, and larger than the
+        extended one by the rounding it adds (a safe first pass)."""
         c = self._c0 + self._cc / speed + speed * self._cg
         abs_c = self._abs_c0 + self._abs_cc / speed + speed * self._abs_cg
-        residual = np.abs(self._residual(speed, values, x)).astype(float)
+        if extended:
+            residual = np.abs(self._residual(speed, values, x)).astype(float)
+        else:
+            residual = np.abs((self._M @ x) * values**2 + (c @ x) * values + self._k @ x)
         ay, ax, mag = np.abs(yh), np.abs(x), np.abs(values)
         with np.errstate(all="ignore"):
             den = np.abs(np.einsum("ij,ji->i", yh, 2 * values * (self._M @ x) + c @ x))
@@ -239,7 +252,7 @@ class StateMatrixFactory:
         """Newton's method on ``Q(lambda) x = 0``, ``e^H x = 1`` (bordered system solved in
         double, residual in extended precision): a few steps from the eigen-solve's pair."""
         n = self.n
-        m, k = self._M, self._k_parts[0] + self._k_parts[1]
+        m, k = self._M, self._k
         c = self._c0 + self._cc / speed + speed * self._cg
         x = x / np.linalg.norm(x)
         e = x.conj()  # normalization e^H x = 1 fixes the eigenvector's scale and phase
