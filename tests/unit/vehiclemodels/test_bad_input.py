@@ -8,7 +8,6 @@ import pytest
 from railmdo.adapters import get_backend
 from railmdo.vehiclemodels.design import DesignSpace
 from railmdo.vehiclemodels.stability import (
-    MAX_N_SPEEDS,
     StabilityInputError,
     StabilityOptions,
     analyse,
@@ -110,9 +109,8 @@ def test_flat_body_meets_the_triangle_inequality_exactly():
 
 
 def test_n_speeds_has_an_upper_bound():
-    with pytest.raises(
-        StabilityInputError, match=f"n_speeds: must be an integer >= 3 and <= {MAX_N_SPEEDS}"
-    ):
+    """1e6 speeds meant tens of GB of eigenvectors (250 000 ended in SIGSEGV)."""
+    with pytest.raises(StabilityInputError, match=r"n_speeds: must be an integer >= 3 and <= \d+"):
         StabilityOptions(n_speeds=1_000_000)
 
 
