@@ -145,8 +145,24 @@ class DesignSpace:
     def __init__(
         self, nominal: Vehicle, bound_fraction: float = 0.2, names: Sequence[str] | None = None
     ) -> None:
-        if not 0.0 < bound_fraction < 1.0:
+        if not isinstance(nominal, Vehicle):
+            raise VehicleError(
+                f"nominal: must be a Vehicle (got {type(nominal).__name__} {nominal!r}); e.g. "
+                f"load_vehicle('he_mcphee_2005')"
+            )
+        if (
+            not isinstance(bound_fraction, numbers.Real)
+            or isinstance(bound_fraction, bool)
+            or not 0.0 < bound_fraction < 1.0
+        ):
             raise VehicleError(f"bound_fraction: must be > 0 and < 1 (got {bound_fraction!r})")
+        if isinstance(names, str) or (
+            names is not None and not all(isinstance(n, str) for n in names)
+        ):
+            raise VehicleError(
+                f"names: must be a sequence of design variable names such as ('k1x', 'k1y') "
+                f"(got {names!r})"
+            )
         names = tuple(NAMES if names is None else names)
         unknown = [n for n in names if n not in _BY_NAME]
         if unknown:

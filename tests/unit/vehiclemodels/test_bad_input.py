@@ -134,6 +134,20 @@ def test_design_mapping_values_must_be_numbers(design):
         space.vehicle(design)
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"nominal": "he_mcphee_2005"}, "nominal: must be a Vehicle"),
+        ({"bound_fraction": "0.2"}, "bound_fraction: must be > 0 and < 1"),
+        ({"names": "k1x"}, "names: must be a sequence of design variable names"),
+    ],
+)
+def test_design_space_arguments(kwargs, field):
+    args = {"nominal": load_vehicle("he_mcphee_2005"), **kwargs}
+    with pytest.raises(VehicleError, match=field):
+        DesignSpace(**args)
+
+
 def test_design_vector_of_strings():
     space = DesignSpace(load_vehicle("he_mcphee_2005"))
     with pytest.raises(VehicleError, match="design variable k1x: must be a number"):
