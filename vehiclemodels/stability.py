@@ -136,6 +136,7 @@ class StateMatrixFactory:
         )
         self._M, self._k_parts = matrices.M, (matrices.K0, matrices.K_creep)
         self._k = matrices.K0 + matrices.K_creep
+        self._norm_k = float(np.linalg.norm(self._k))
         ext = np.longdouble
         self._ext = (
             matrices.M.astype(ext),
@@ -169,14 +170,11 @@ class StateMatrixFactory:
         """
         w, v = np.linalg.eig(self(speed))  # numpy returns unit-norm eigenvectors
         n = self.n
-        try:
-            left = np.linalg.inv(v)  # row i: left eigenvector of A, scaled to left_i v_i = 1
-        except np.linalg.LinAlgError:
-            return w, v, np.full(w.shape, np.inf)
-        yh = np.linalg.solve(self._M, left[:, n:].T).T  # QEP left vectors y^H = l_2 M^-1
+        yh = self._left(v)
         x = v[:n].copy()
         b = self._bounds(speed, w, x, yh, extended=False)
-        open_sign = np.nonzero((np.abs(w.real) <= b) & (np.abs(w) > b) & np.isfinite(b))[0]
+        b[self._rigid(speed, x)] = np.inf
+        open_sign = np.nonzero((np.abs(w.real) <= b) & (b < UNBOUNDED))[0]
         if open_sign.size:
             w = w.copy()
             b[open_sign] = self._bounds(speed, w[open_sign], x[:, open_sign], yh[open_sign])
@@ -199,16 +197,36 @@ class StateMatrixFactory:
         is what the matrices themselves can resolve when each entry is known to the machine
         precision eps: it is large for a slow mode of a model with very stiff springs (entries
         of 1e18 N/m carry errors of hundreds of N/m), small for the stiff modes themselves. A
-        bound is a property of the mode, not of the stiffest eigenvalue. Defective pairs (the
-        double zero eigenvalue of a free body) have no finite first-order bound: ``inf``.
+        bound is a property of the mode, not of the stiffest eigenvalue. A mode first-order
+        theory cannot bound (a zero denominator) gets :data:`UNBOUNDED`: its sign is open.
+        Rigid-body modes of a free body (K x = C x = 0: an exact, double zero eigenvalue) get
+        ``inf``: they are neutral, never growth, whatever round-off did to them.
         """
-        n = self.n
+        x = vectors[: self.n]
+        bounds = self._bounds(speed, values, x, self._left(vectors))
+        bounds[self._rigid(speed, x)] = np.inf
+        return bounds
+
+    def _left(self, vectors: np.ndarray) -> np.ndarray:
+        """Left eigenvectors y^H (rows) of the quadratic problem from the state eigenvectors:
+        row i of V^-1 is A's left eigenvector l_i (scaled to l_i v_i = 1), and y^H = l_2 M^-1
+        (the pseudo-inverse when V is singular, as for an exactly defective pair)."""
         try:
             left = np.linalg.inv(vectors)
         except np.linalg.LinAlgError:
-            return np.full(values.shape, np.inf)
-        yh = np.linalg.solve(self._M, left[:, n:].T).T
-        return self._bounds(speed, values, vectors[:n], yh)
+            left = np.linalg.pinv(vectors)
+        return np.linalg.solve(self._M, left[:, self.n :].T).T
+
+    def _rigid(self, speed: float, x: np.ndarray) -> np.ndarray:
+        """Rigid-body (free) modes: K x and C x vanish to round-off, so the eigenvalue is
+        exactly zero (double when M x is not in the range of C). The tolerance is sqrt(eps)
+        relative: eigenvectors of a defective pair are only that accurate. These are neutral."""
+        c = self._c0 + self._cc / speed + speed * self._cg
+        size = np.linalg.norm(x, axis=0)
+        tol = math.sqrt(EPS) * size
+        return (np.linalg.norm(self._k @ x, axis=0) <= tol * self._norm_k) & (
+            np.linalg.norm(c @ x, axis=0) <= tol * np.linalg.norm(c)
+        )
 
     def _bounds(
         self,
@@ -237,7 +255,7 @@ class StateMatrixFactory:
                 + np.einsum("ij,ji->i", ay, self._abs_k @ ax)
             )
             bounds = (np.einsum("ij,ji->i", ay, residual) + EPS * data) / den
-        return np.where(np.isfinite(bounds), bounds, np.inf)
+        return np.where(np.isfinite(bounds), bounds, UNBOUNDED)
 
     def _residual(self, speed: float, values: np.ndarray, x: np.ndarray) -> np.ndarray:
         """``(lambda^2 M + lambda C + K) x`` in extended precision (long double where the
@@ -277,21 +295,25 @@ class StateMatrixFactory:
 
         ``margin`` shifts each real part by that many of its round-off bounds: -1 gives the
         growth that is certain (> 0: unstable whatever the round-off), +1 the growth that is
-        possible, 0 the computed one. Neutral modes (|lambda| within its bound: a double zero
-        eigenvalue of a free body, say) are left out: round-off cannot make them growth.
+        possible, 0 the computed one. Neutral modes (bound ``inf``: the rigid-body modes of a
+        free body, whose double zero eigenvalue round-off may split into +-sqrt(eps)) are left
+        out. A mode whose |lambda| is within its bound is not neutral: nothing is known of it,
+        so its growth stays possible (and the verdict open).
         """
         w, _, b = self.solve(speed)
         return _growth(w, b, tolerance, margin)
 
 
 EPS = float(np.finfo(float).eps)
+#: The bound of a mode first-order theory cannot bound (denominator 0): its sign is open.
+UNBOUNDED = float(np.finfo(float).max)
 #: Newton steps of the refinement; it converges quadratically, so a few suffice when it can.
 REFINE_STEPS = 4
 
 
 def _growth(values: np.ndarray, bounds: np.ndarray, tolerance: float, margin: float) -> float:
-    """See :meth:`StateMatrixFactory.growth`; -1e300 when every mode is neutral."""
-    live = np.abs(values) > bounds
+    """See :meth:`StateMatrixFactory.growth`; -1e300 when every mode is neutral (bound inf)."""
+    live = np.isfinite(bounds)
     if not live.any():
         return -1e300
     return float((values.real[live] + margin * bounds[live]).max() - tolerance)
@@ -789,7 +811,7 @@ def analyse(
         # taken there, 0.01 m/s from V_c, its frequency at V_c itself
         past = min(critical + options.speed_tolerance, hi)
         w, v, b = factory.solve(past)
-        live = np.abs(w) > b
+        live = np.isfinite(b)
         top = int(np.argmax(np.where(live, w.real + 1e-12 * np.sign(w.imag), -np.inf)))
         if w[top].imag < 0:  # its upper half-plane member
             top = int(np.argmin(np.abs(w - w[top].conjugate())))

@@ -224,3 +224,24 @@ def test_nearly_free_body_is_not_instability():
 def test_options_must_be_stability_options(matrices):
     with pytest.raises(StabilityInputError, match="options: must be a StabilityOptions"):
         analyse(matrices, {"speed_min": 5})
+
+
+def test_split_double_zero_of_a_free_pair_is_neutral():
+    """Two masses (1 and 3 kg) joined by a 1e12 N/m spring and free otherwise: their common
+    translation is a double zero eigenvalue that round-off splits into +-1e-3-ish. It is a
+    rigid-body mode (K x = C x = 0), neutral: neither instability nor an open verdict."""
+    n = 17
+    M, K, C = (
+        np.eye(n),
+        np.diag([0.0, 0.0, *[4.0] * (n - 2)]),
+        np.diag([0.0, 0.0, *[2.0] * (n - 2)]),
+    )
+    M[1, 1] = 3.0
+    K[:2, :2] = 1e12 * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    z = np.zeros((n, n))
+    m = LateralMatrices(tuple(f"q{i}" for i in range(n)), M, K, C, z, z, z, "synthetic")
+    w = np.linalg.eigvals(StateMatrixFactory(m)(10.0))
+    assert np.sort(np.abs(w))[1] > 0  # round-off did split the double zero
+    r = analyse(m, StabilityOptions(5, 30))
+    assert r.verdict == "stable", r.summary()
+    assert np.isinf(r.real_part_bounds[0]).sum() == 2  # the pair, marked neutral

@@ -18,7 +18,7 @@ from railmdo.vehiclemodels.stability import StabilityOptions, critical_speed
 from railmdo.vehiclemodels.vehicle import load_vehicle
 from scipy.optimize import brentq
 
-STIFFNESSES = (1e12, 1e14, 1e16, 1e18, 1e20)
+STIFFNESSES = (1e12, 1e14, 1e16, 1e18, 1e20, 1e24)  # 1e24: slow modes below resolution
 
 
 def _primary(k: float) -> dict[str, float]:
