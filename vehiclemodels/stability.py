@@ -172,15 +172,15 @@ class StateMatrixFactory:
         n = self.n
         yh = self._left(v)
         x = v[:n].copy()
-        b = self._bounds(speed, w, x, yh, extended=False)
-        b[self._rigid(speed, x)] = np.inf
+        b, rigid = self._bounds(speed, w, x, yh, extended=False)
+        b[rigid] = np.inf
         open_sign = np.nonzero((np.abs(w.real) <= b) & (b < UNBOUNDED))[0]
         if open_sign.size:
             w = w.copy()
-            b[open_sign] = self._bounds(speed, w[open_sign], x[:, open_sign], yh[open_sign])
+            b[open_sign] = self._bounds(speed, w[open_sign], x[:, open_sign], yh[open_sign])[0]
             for i in open_sign:
                 lam, xi = self._refine(speed, w[i], x[:, i])
-                bi = self._bounds(speed, np.array([lam]), xi[:, None], yh[i : i + 1])[0]
+                bi = self._bounds(speed, np.array([lam]), xi[:, None], yh[i : i + 1])[0][0]
                 if bi < b[i] and abs(lam - w[i]) <= b[i]:  # the same eigenvalue, better known
                     w[i], b[i] = lam, bi
         return w, v, b
@@ -203,8 +203,8 @@ class StateMatrixFactory:
         ``inf``: they are neutral, never growth, whatever round-off did to them.
         """
         x = vectors[: self.n]
-        bounds = self._bounds(speed, values, x, self._left(vectors))
-        bounds[self._rigid(speed, x)] = np.inf
+        bounds, rigid = self._bounds(speed, values, x, self._left(vectors))
+        bounds[rigid] = np.inf
         return bounds
 
     def _left(self, vectors: np.ndarray) -> np.ndarray:
@@ -217,17 +217,6 @@ class StateMatrixFactory:
             left = np.linalg.pinv(vectors)
         return np.linalg.solve(self._M, left[:, self.n :].T).T
 
-    def _rigid(self, speed: float, x: np.ndarray) -> np.ndarray:
-        """Rigid-body (free) modes: K x and C x vanish to round-off, so the eigenvalue is
-        exactly zero (double when M x is not in the range of C). The tolerance is sqrt(eps)
-        relative: eigenvectors of a defective pair are only that accurate. These are neutral."""
-        c = self._c0 + self._cc / speed + speed * self._cg
-        size = np.linalg.norm(x, axis=0)
-        tol = math.sqrt(EPS) * size
-        return (np.linalg.norm(self._k @ x, axis=0) <= tol * self._norm_k) & (
-            np.linalg.norm(c @ x, axis=0) <= tol * np.linalg.norm(c)
-        )
-
     def _bounds(
         self,
         speed: float,
@@ -235,27 +224,33 @@ class StateMatrixFactory:
         x: np.ndarray,
         yh: np.ndarray,
         extended: bool = True,
-    ) -> np.ndarray:
-        """:meth:`round_off_bounds` for right vectors ``x`` (n, m) and left ``yh`` (m, n).
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`round_off_bounds` for right vectors ``x`` (n, m) and left ``yh`` (m, n), and
+        which of the modes are rigid-body modes: K x and C x vanish to round-off, so the
+        eigenvalue is exactly zero (double); the tolerance is sqrt(eps) relative, as the
+        eigenvectors of a defective pair are only that accurate.
 
         ``extended=False`` evaluates the residual in double: cheaper, and larger than the
         extended one by the rounding it adds (a safe first pass)."""
         c = self._c0 + self._cc / speed + speed * self._cg
         abs_c = self._abs_c0 + self._abs_cc / speed + speed * self._abs_cg
+        mx, cx, kx = np.split(np.vstack([self._M, c, self._k]) @ x, 3)
+        ax = np.abs(x)
+        amx, acx, akx = np.split(np.vstack([self._abs_m, abs_c, self._abs_k]) @ ax, 3)
         if extended:
             residual = np.abs(self._residual(speed, values, x)).astype(float)
         else:
-            residual = np.abs((self._M @ x) * values**2 + (c @ x) * values + self._k @ x)
-        ay, ax, mag = np.abs(yh), np.abs(x), np.abs(values)
+            residual = np.abs(mx * values**2 + cx * values + kx)
+        ay, mag = np.abs(yh), np.abs(values)
         with np.errstate(all="ignore"):
-            den = np.abs(np.einsum("ij,ji->i", yh, 2 * values * (self._M @ x) + c @ x))
-            data = (
-                mag**2 * np.einsum("ij,ji->i", ay, self._abs_m @ ax)
-                + mag * np.einsum("ij,ji->i", ay, abs_c @ ax)
-                + np.einsum("ij,ji->i", ay, self._abs_k @ ax)
-            )
-            bounds = (np.einsum("ij,ji->i", ay, residual) + EPS * data) / den
-        return np.where(np.isfinite(bounds), bounds, UNBOUNDED)
+            den = np.abs(np.einsum("ij,ji->i", yh, 2 * values * mx + cx))
+            num = np.einsum("ij,ji->i", ay, residual + EPS * (mag**2 * amx + mag * acx + akx))
+            bounds = num / den
+        size = math.sqrt(EPS) * np.linalg.norm(x, axis=0)
+        rigid = (np.linalg.norm(kx, axis=0) <= size * self._norm_k) & (
+            np.linalg.norm(cx, axis=0) <= size * np.linalg.norm(c)
+        )
+        return np.where(np.isfinite(bounds), bounds, UNBOUNDED), rigid
 
     def _residual(self, speed: float, values: np.ndarray, x: np.ndarray) -> np.ndarray:
         """``(lambda^2 M + lambda C + K) x`` in extended precision (long double where the
