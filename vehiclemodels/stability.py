@@ -234,21 +234,21 @@ class StateMatrixFactory:
         extended one by the rounding it adds (a safe first pass)."""
         c = self._c0 + self._cc / speed + speed * self._cg
         abs_c = self._abs_c0 + self._abs_cc / speed + speed * self._abs_cg
-        mx, cx, kx = np.split(np.vstack([self._M, c, self._k]) @ x, 3)
-        ax = np.abs(x)
-        amx, acx, akx = np.split(np.vstack([self._abs_m, abs_c, self._abs_k]) @ ax, 3)
+        mx, cx, kx = self._M @ x, c @ x, self._k @ x
+        ax, mag = np.abs(x), np.abs(values)
         if extended:
             residual = np.abs(self._residual(speed, values, x)).astype(float)
         else:
             residual = np.abs(mx * values**2 + cx * values + kx)
-        ay, mag = np.abs(yh), np.abs(values)
+        data = mag**2 * (self._abs_m @ ax) + mag * (abs_c @ ax) + self._abs_k @ ax
+        # row i of yh with column i of the products: the per-mode scalars of the bound
+        num = (np.abs(yh) * (residual + EPS * data).T).sum(axis=1)
+        den = np.abs((yh * (2 * values * mx + cx).T).sum(axis=1))
         with np.errstate(all="ignore"):
-            den = np.abs(np.einsum("ij,ji->i", yh, 2 * values * mx + cx))
-            num = np.einsum("ij,ji->i", ay, residual + EPS * (mag**2 * amx + mag * acx + akx))
             bounds = num / den
-        size = math.sqrt(EPS) * np.linalg.norm(x, axis=0)
-        rigid = (np.linalg.norm(kx, axis=0) <= size * self._norm_k) & (
-            np.linalg.norm(cx, axis=0) <= size * np.linalg.norm(c)
+        size = math.sqrt(EPS) * np.sqrt((ax**2).sum(axis=0))
+        rigid = (np.sqrt((np.abs(kx) ** 2).sum(axis=0)) <= size * self._norm_k) & (
+            np.sqrt((np.abs(cx) ** 2).sum(axis=0)) <= size * np.linalg.norm(c)
         )
         return np.where(np.isfinite(bounds), bounds, UNBOUNDED), rigid
 
