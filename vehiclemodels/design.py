@@ -19,6 +19,11 @@ import numpy as np
 from railmdo.vehiclemodels.vehicle import Vehicle, VehicleError, vehicle_from_dict, vehicle_to_dict
 
 
+class InfeasibleDesignError(VehicleError):
+    """A design within its bounds whose vehicle cannot exist (e.g. principal moments of inertia
+    breaking the triangle inequality): an infeasible design of the study, not a user error."""
+
+
 @dataclass(frozen=True)
 class VariableSpec:
     """Where a design variable lives in the vehicle: dotted paths, unit, group, meaning."""
@@ -275,4 +280,11 @@ class DesignSpace:
             # the free-play row (0 m) stays; contact points move with the clearance
             moved = np.where(table > 0, table + shift, table)
             data["bumpstop"]["displacement"] = tuple(map(float, moved))
-        return vehicle_from_dict(data)
+        try:
+            return vehicle_from_dict(data)
+        except VehicleError as exc:
+            if not check_bounds:
+                raise
+            raise InfeasibleDesignError(
+                f"design within bounds but not a possible vehicle: {exc}"
+            ) from exc

@@ -182,3 +182,14 @@ def test_unstable_at_start_branch_is_named_where_it_is_unstable():
     j = int(np.argmax(r.eigenvalues[0].real))
     assert r.labels[-1, j] != r.labels[0, j]  # the label does change along the branch
     assert r.branch_names[j] == r.labels[0, j] == "bogie hunting"
+
+
+def test_design_within_bounds_with_impossible_inertia_is_infeasible():
+    """Car body Izz +20 % with Iyy and Ixx nominal: Izz > Ixx + Iyy, no such body exists."""
+    from railmdo.vehiclemodels.design import InfeasibleDesignError
+
+    space = DesignSpace(load_vehicle("he_mcphee_2005"), names=["Izz_carbody", "Iyy_carbody"])
+    (_, hi) = space.bounds
+    with pytest.raises(InfeasibleDesignError, match="triangle inequality"):
+        space.vehicle({"Izz_carbody": hi[0]})
+    assert space.vehicle(space.nominal).carbody.Izz == space.nominal[0]
