@@ -11,11 +11,17 @@ shifts the bump-stop force table with it (the table describes contact beyond the
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from railmdo.vehiclemodels.vehicle import Vehicle, VehicleError, vehicle_from_dict, vehicle_to_dict
+
+
+class InfeasibleDesignError(VehicleError):
+    """A design within its bounds whose vehicle cannot exist (e.g. principal moments of inertia
+    breaking the triangle inequality): an infeasible design of the study, not a user error."""
 
 
 @dataclass(frozen=True)
@@ -144,8 +150,24 @@ class DesignSpace:
     def __init__(
         self, nominal: Vehicle, bound_fraction: float = 0.2, names: Sequence[str] | None = None
     ) -> None:
-        if not 0.0 < bound_fraction < 1.0:
+        if not isinstance(nominal, Vehicle):
+            raise VehicleError(
+                f"nominal: must be a Vehicle (got {type(nominal).__name__} {nominal!r}); e.g. "
+                f"load_vehicle('he_mcphee_2005')"
+            )
+        if (
+            not isinstance(bound_fraction, numbers.Real)
+            or isinstance(bound_fraction, bool)
+            or not 0.0 < bound_fraction < 1.0
+        ):
             raise VehicleError(f"bound_fraction: must be > 0 and < 1 (got {bound_fraction!r})")
+        if isinstance(names, str) or (
+            names is not None and not all(isinstance(n, str) for n in names)
+        ):
+            raise VehicleError(
+                f"names: must be a sequence of design variable names such as ('k1x', 'k1y') "
+                f"(got {names!r})"
+            )
         names = tuple(NAMES if names is None else names)
         unknown = [n for n in names if n not in _BY_NAME]
         if unknown:
@@ -172,6 +194,7 @@ class DesignSpace:
                 DesignVariable(n, spec.unit, spec.group, value, lo, hi, spec.description)
             )
         self.variables: tuple[DesignVariable, ...] = tuple(variables)
+        self._by_name = {v.name: v for v in self.variables}
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -200,14 +223,29 @@ class DesignSpace:
                     f"{', '.join(self.names)}"
                 )
             values = {v.name: v.nominal for v in self.variables}
-            values.update({k: float(x) for k, x in design.items()})
+            values.update({k: self._number(k, x) for k, x in design.items()})
             return values
-        x = np.asarray(design, float).ravel()
+        if isinstance(design, (str, bytes)) or not hasattr(design, "__len__"):
+            raise VehicleError(
+                f"design: must be a vector of {len(self.variables)} numbers or a mapping "
+                f"name -> value (got {type(design).__name__})"
+            )
+        x = np.asarray(design, dtype=object).ravel()
         if x.size != len(self.variables):
             raise VehicleError(
                 f"design vector: expected {len(self.variables)} values (got {x.size})"
             )
-        return dict(zip(self.names, map(float, x), strict=True))
+        return {n: self._number(n, value) for n, value in zip(self.names, x, strict=True)}
+
+    def _number(self, name: str, value: object) -> float:
+        """``value`` as a float, or a :class:`VehicleError` naming the variable and its range."""
+        if isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)):
+            return float(value)
+        v = self._by_name[name]
+        raise VehicleError(
+            f"design variable {name}: must be a number within [{v.lower:g}, {v.upper:g}] {v.unit} "
+            f"(got {type(value).__name__} {value!r})"
+        )
 
     def check(self, values: Mapping[str, float], tolerance: float = 1e-9) -> None:
         """Raise :class:`VehicleError` naming the first value outside its bounds."""
@@ -242,4 +280,11 @@ class DesignSpace:
             # the free-play row (0 m) stays; contact points move with the clearance
             moved = np.where(table > 0, table + shift, table)
             data["bumpstop"]["displacement"] = tuple(map(float, moved))
-        return vehicle_from_dict(data)
+        try:
+            return vehicle_from_dict(data)
+        except VehicleError as exc:
+            if not check_bounds:
+                raise
+            raise InfeasibleDesignError(
+                f"design within bounds but not a possible vehicle: {exc}"
+            ) from exc

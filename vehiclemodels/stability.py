@@ -16,7 +16,7 @@ import json
 import math
 import numbers
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from railmdo.vehiclemodels.layout import LATERAL_COORDINATES
 from railmdo.vehiclemodels.port import Backend, Capability, LateralMatrices, require
-from railmdo.vehiclemodels.vehicle import Vehicle
+from railmdo.vehiclemodels.vehicle import Vehicle, VehicleError
 from scipy.optimize import brentq, linear_sum_assignment, minimize_scalar
 
 KMH_PER_MS = 3.6
@@ -32,6 +32,28 @@ KMH_PER_MS = 3.6
 
 class StabilityInputError(ValueError):
     """Stability options outside their allowed range."""
+
+
+#: Largest speed grid: the tracked eigenvectors take 18.5 kB per speed (34 x 34 complex), so
+#: 5000 speeds hold about 90 MB; beyond that a grid only costs memory and time.
+MAX_N_SPEEDS = 5000
+
+
+def _option(default: Any, unit: str, low: float, high: float | None, *, strict_low: bool) -> Any:
+    """A StabilityOptions field with its unit and allowed range, declared once."""
+    meta = {"unit": unit, "low": low, "high": high, "strict_low": strict_low}
+    return field(default=default, metadata=meta)
+
+
+def option_range(name: str) -> str:
+    """The allowed range of a :class:`StabilityOptions` field in words, e.g. ``">= 3 and <=
+    5000"``: what error messages and the command-line help say."""
+    meta = next(f.metadata for f in fields(StabilityOptions) if f.name == name)
+    parts = [f"{'>' if meta['strict_low'] else '>='} {meta['low']:g}"]
+    if meta["high"] is not None:
+        parts.append(f"<= {meta['high']:g}")
+    unit = f" {meta['unit']}" if meta["unit"] else ""
+    return " and ".join(parts) + unit
 
 
 @dataclass(frozen=True)
@@ -43,57 +65,49 @@ class StabilityOptions:
     speed_min, speed_max
         Speed range in m/s, ``0 < speed_min < speed_max <= 500``.
     n_speeds
-        Grid points for tracking and bracketing (>= 3).
+        Grid points for tracking and bracketing (an integer, 3 to :data:`MAX_N_SPEEDS`).
     speed_tolerance
-        Absolute tolerance on the critical speed in m/s (> 0).
+        Absolute tolerance on the critical speed in m/s (> 0). When round-off in the model
+        matrices cannot settle V_c to this tolerance, the result is indeterminate.
     real_part_tolerance
-        A real part above this (1/s) counts as unstable (>= 0); it keeps round-off on neutral
-        modes from reading as instability.
+        A real part above this (1/s) counts as unstable (>= 0). Round-off is accounted for per
+        mode (see :meth:`StateMatrixFactory.round_off_bounds`), not by this tolerance.
     track_modes
         Track every branch over the whole grid (root locus, labels per speed). When False, the
         grid is only bracketed with eigenvalues (no eigenvectors) and the crossing mode is
         identified at V_c alone: the faster path an optimizer needs.
     """
 
-    speed_min: float = 5.0
-    speed_max: float = 150.0
-    n_speeds: int = 20
-    speed_tolerance: float = 0.01
-    real_part_tolerance: float = 1e-6
+    speed_min: float = _option(5.0, "m/s", 0.0, 500.0, strict_low=True)
+    speed_max: float = _option(150.0, "m/s", 0.0, 500.0, strict_low=True)
+    n_speeds: int = _option(20, "", 3, MAX_N_SPEEDS, strict_low=False)
+    speed_tolerance: float = _option(0.01, "m/s", 0.0, None, strict_low=True)
+    real_part_tolerance: float = _option(1e-6, "1/s", 0.0, None, strict_low=False)
     track_modes: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("speed_min", "speed_max", "speed_tolerance", "real_part_tolerance"):
-            value = getattr(self, name)
-            if not isinstance(value, numbers.Real) or isinstance(value, bool):
-                raise StabilityInputError(f"{name}: must be a number (got {value!r})")
-        if not isinstance(self.n_speeds, numbers.Integral) or isinstance(self.n_speeds, bool):
-            raise StabilityInputError(f"n_speeds: must be an integer >= 3 (got {self.n_speeds!r})")
-        checks = [
-            ("speed_min", self.speed_min, 0.0 < self.speed_min <= 500.0, "> 0 and <= 500 m/s"),
-            (
-                "speed_max",
-                self.speed_max,
-                self.speed_min < self.speed_max <= 500.0,
-                f"> speed_min ({self.speed_min:g}) and <= 500 m/s",
-            ),
-            (
-                "n_speeds",
-                self.n_speeds,
-                self.n_speeds >= 3,
-                "an integer >= 3",
-            ),
-            ("speed_tolerance", self.speed_tolerance, self.speed_tolerance > 0, "> 0 m/s"),
-            (
-                "real_part_tolerance",
-                self.real_part_tolerance,
-                self.real_part_tolerance >= 0,
-                ">= 0 1/s",
-            ),
-        ]
-        for name, value, ok, allowed in checks:
-            if not (ok and math.isfinite(value)):
-                raise StabilityInputError(f"{name}: must be {allowed} (got {value!r})")
+        for f in fields(self):
+            if "unit" not in f.metadata:
+                continue
+            value, meta = getattr(self, f.name), f.metadata
+            integer = f.type in (int, "int")
+            kind = numbers.Integral if integer else numbers.Real
+            allowed = ("an integer " if integer else "") + option_range(f.name)
+            if not isinstance(value, kind) or isinstance(value, bool):
+                raise StabilityInputError(f"{f.name}: must be {allowed} (got {value!r})")
+            low, high = meta["low"], meta["high"]
+            ok = math.isfinite(value) and (value > low if meta["strict_low"] else value >= low)
+            if not (ok and (high is None or value <= high)):
+                raise StabilityInputError(f"{f.name}: must be {allowed} (got {value!r})")
+        if not self.speed_max > self.speed_min:
+            raise StabilityInputError(
+                f"speed_max: must be > speed_min ({self.speed_min:g}) and <= 500 m/s "
+                f"(got {self.speed_max!r})"
+            )
+        if not isinstance(self.track_modes, (bool, np.bool_)):
+            raise StabilityInputError(
+                f"track_modes: must be True or False (got {self.track_modes!r})"
+            )
 
     @property
     def speeds(self) -> np.ndarray:
@@ -120,6 +134,21 @@ class StateMatrixFactory:
         self._minv_k, self._minv_c0, self._minv_cc, self._minv_cg = (
             mk[:, i * n : (i + 1) * n] for i in range(4)
         )
+        self._M, self._k_parts = matrices.M, (matrices.K0, matrices.K_creep)
+        self._k = matrices.K0 + matrices.K_creep
+        self._norm_k = float(np.linalg.norm(self._k))
+        ext = np.longdouble
+        self._ext = (
+            matrices.M.astype(ext),
+            matrices.K0.astype(ext) + matrices.K_creep.astype(ext),
+            *(m.astype(ext) for m in (matrices.C0, matrices.C_creep, matrices.C_gyro)),
+        )
+        self._c0, self._cc, self._cg = matrices.C0, matrices.C_creep, matrices.C_gyro
+        self._abs_m = np.abs(matrices.M)
+        self._abs_k = np.abs(matrices.K0) + np.abs(matrices.K_creep)
+        self._abs_c0, self._abs_cc, self._abs_cg = (
+            np.abs(m) for m in (matrices.C0, matrices.C_creep, matrices.C_gyro)
+        )
         self._a = np.zeros((2 * n, 2 * n))
         self._a[:n, n:] = np.eye(n)
         self._a[n:, :n] = -self._minv_k
@@ -130,17 +159,159 @@ class StateMatrixFactory:
         a[self.n :, self.n :] = -(self._minv_c0 + self._minv_cc / speed + speed * self._minv_cg)
         return a
 
-    def growth(
-        self, speed: float, eigenvalues: np.ndarray | None = None, tolerance: float = 0.0
-    ) -> float:
-        """Largest real part minus the instability threshold at ``speed`` (1/s); > 0 unstable.
+    def solve(self, speed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eigenvalues (1/s), unit state eigenvectors and round-off bounds (1/s) at ``speed``.
 
-        The threshold is ``max(tolerance, 1e-8 max|lambda|)``: eigenvalues carry round-off of
-        the order of the matrix norm times the machine precision (more for the double zero
-        eigenvalues of a free body), which must not read as instability.
+        Eigenvalues whose sign the first bounds leave open are refined by Newton's method on
+        the quadratic eigenproblem with residuals in extended precision (mixed-precision
+        iterative refinement): that removes the eigen-solve's own error, which on a stiff model
+        is far larger than what the matrices can resolve. The bounds are
+        :meth:`round_off_bounds` of the final pairs.
         """
-        w = np.linalg.eigvals(self(speed)) if eigenvalues is None else eigenvalues
-        return float(w.real.max() - max(tolerance, 1e-8 * np.abs(w).max()))
+        w, v = np.linalg.eig(self(speed))  # numpy returns unit-norm eigenvectors
+        n = self.n
+        yh = self._left(v)
+        x = v[:n].copy()
+        b, rigid = self._bounds(speed, w, x, yh, extended=False)
+        b[rigid] = np.inf
+        open_sign = np.nonzero((np.abs(w.real) <= b) & (b < UNBOUNDED))[0]
+        if open_sign.size:
+            w = w.copy()
+            b[open_sign] = self._bounds(speed, w[open_sign], x[:, open_sign], yh[open_sign])[0]
+            for i in open_sign:
+                lam, xi = self._refine(speed, w[i], x[:, i])
+                bi = self._bounds(speed, np.array([lam]), xi[:, None], yh[i : i + 1])[0][0]
+                if bi < b[i] and abs(lam - w[i]) <= b[i]:  # the same eigenvalue, better known
+                    w[i], b[i] = lam, bi
+        return w, v, b
+
+    def round_off_bounds(self, speed: float, values: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+        """How far each computed eigenvalue may lie from the model's true one (1/s), per mode.
+
+        First-order perturbation theory of the quadratic eigenproblem
+        ``(lambda^2 M + lambda C + K) x = 0`` with right and left eigenvectors x, y (Tisseur,
+        "Backward error and condition of polynomial eigenvalue problems", 2000):
+        ``|d lambda| <= (|y|^T |r| + eps |y|^T (|lambda|^2 |M| + |lambda| |C| + |K|) |x|)
+        / |y^H (2 lambda M + C) x|``. The first term is the computed pair's residual r (what the
+        eigen-solve and the forming of A(V) left, evaluated in extended precision); the second
+        is what the matrices themselves can resolve when each entry is known to the machine
+        precision eps: it is large for a slow mode of a model with very stiff springs (entries
+        of 1e18 N/m carry errors of hundreds of N/m), small for the stiff modes themselves. A
+        bound is a property of the mode, not of the stiffest eigenvalue. A mode first-order
+        theory cannot bound (a zero denominator) gets :data:`UNBOUNDED`: its sign is open.
+        Rigid-body modes of a free body (K x = C x = 0: an exact, double zero eigenvalue) get
+        ``inf``: they are neutral, never growth, whatever round-off did to them.
+        """
+        x = vectors[: self.n]
+        bounds, rigid = self._bounds(speed, values, x, self._left(vectors))
+        bounds[rigid] = np.inf
+        return bounds
+
+    def _left(self, vectors: np.ndarray) -> np.ndarray:
+        """Left eigenvectors y^H (rows) of the quadratic problem from the state eigenvectors:
+        row i of V^-1 is A's left eigenvector l_i (scaled to l_i v_i = 1), and y^H = l_2 M^-1
+        (the pseudo-inverse when V is singular, as for an exactly defective pair)."""
+        try:
+            left = np.linalg.inv(vectors)
+        except np.linalg.LinAlgError:
+            left = np.linalg.pinv(vectors)
+        return np.linalg.solve(self._M, left[:, self.n :].T).T
+
+    def _bounds(
+        self,
+        speed: float,
+        values: np.ndarray,
+        x: np.ndarray,
+        yh: np.ndarray,
+        extended: bool = True,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`round_off_bounds` for right vectors ``x`` (n, m) and left ``yh`` (m, n), and
+        which of the modes are rigid-body modes: K x and C x vanish to round-off, so the
+        eigenvalue is exactly zero (double); the tolerance is sqrt(eps) relative, as the
+        eigenvectors of a defective pair are only that accurate.
+
+        ``extended=False`` evaluates the residual in double: cheaper, and larger than the
+        extended one by the rounding it adds (a safe first pass)."""
+        c = self._c0 + self._cc / speed + speed * self._cg
+        abs_c = self._abs_c0 + self._abs_cc / speed + speed * self._abs_cg
+        mx, cx, kx = self._M @ x, c @ x, self._k @ x
+        ax, mag = np.abs(x), np.abs(values)
+        if extended:
+            residual = np.abs(self._residual(speed, values, x)).astype(float)
+        else:
+            residual = np.abs(mx * values**2 + cx * values + kx)
+        data = mag**2 * (self._abs_m @ ax) + mag * (abs_c @ ax) + self._abs_k @ ax
+        # row i of yh with column i of the products: the per-mode scalars of the bound
+        num = (np.abs(yh) * (residual + EPS * data).T).sum(axis=1)
+        den = np.abs((yh * (2 * values * mx + cx).T).sum(axis=1))
+        with np.errstate(all="ignore"):
+            bounds = num / den
+        size = math.sqrt(EPS) * np.sqrt((ax**2).sum(axis=0))
+        rigid = (np.sqrt((np.abs(kx) ** 2).sum(axis=0)) <= size * self._norm_k) & (
+            np.sqrt((np.abs(cx) ** 2).sum(axis=0)) <= size * np.linalg.norm(c)
+        )
+        return np.where(np.isfinite(bounds), bounds, UNBOUNDED), rigid
+
+    def _residual(self, speed: float, values: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """``(lambda^2 M + lambda C + K) x`` in extended precision (long double where the
+        platform has it): in double, the rounding of ``K x`` for stiff K would swamp the true
+        residual of a slow mode."""
+        m, k, c0, cc, cg = self._ext
+        v = np.longdouble(speed)
+        lam, xe = values.astype(np.clongdouble), x.astype(np.clongdouble)
+        return (m @ xe) * lam**2 + ((c0 + cc / v + v * cg) @ xe) * lam + k @ xe
+
+    def _refine(self, speed: float, value: complex, x: np.ndarray) -> tuple[complex, np.ndarray]:
+        """Newton's method on ``Q(lambda) x = 0``, ``e^H x = 1`` (bordered system solved in
+        double, residual in extended precision): a few steps from the eigen-solve's pair."""
+        n = self.n
+        m, k = self._M, self._k
+        c = self._c0 + self._cc / speed + speed * self._cg
+        x = x / np.linalg.norm(x)
+        e = x.conj()  # normalization e^H x = 1 fixes the eigenvector's scale and phase
+        lam = complex(value)
+        jac = np.zeros((n + 1, n + 1), complex)
+        for _ in range(REFINE_STEPS):
+            r = self._residual(speed, np.array([lam]), x[:, None])[:, 0].astype(complex)
+            jac[:n, :n] = lam**2 * m + lam * c + k
+            jac[:n, n] = (2 * lam * m + c) @ x
+            jac[n, :n] = e
+            try:
+                step = np.linalg.solve(jac, -np.concatenate([r, [e @ x - 1.0]]))
+            except np.linalg.LinAlgError:
+                break
+            x, lam = x + step[:n], lam + step[n]
+            if abs(step[n]) <= EPS * abs(lam):
+                break
+        return lam, x
+
+    def growth(self, speed: float, tolerance: float = 0.0, margin: float = 0.0) -> float:
+        """Largest real part minus ``tolerance`` (1/s) of the modes that are not neutral.
+
+        ``margin`` shifts each real part by that many of its round-off bounds: -1 gives the
+        growth that is certain (> 0: unstable whatever the round-off), +1 the growth that is
+        possible, 0 the computed one. Neutral modes (bound ``inf``: the rigid-body modes of a
+        free body, whose double zero eigenvalue round-off may split into +-sqrt(eps)) are left
+        out. A mode whose |lambda| is within its bound is not neutral: nothing is known of it,
+        so its growth stays possible (and the verdict open).
+        """
+        w, _, b = self.solve(speed)
+        return _growth(w, b, tolerance, margin)
+
+
+EPS = float(np.finfo(float).eps)
+#: The bound of a mode first-order theory cannot bound (denominator 0): its sign is open.
+UNBOUNDED = float(np.finfo(float).max)
+#: Newton steps of the refinement; it converges quadratically, so a few suffice when it can.
+REFINE_STEPS = 4
+
+
+def _growth(values: np.ndarray, bounds: np.ndarray, tolerance: float, margin: float) -> float:
+    """See :meth:`StateMatrixFactory.growth`; -1e300 when every mode is neutral (bound inf)."""
+    live = np.isfinite(bounds)
+    if not live.any():
+        return -1e300
+    return float((values.real[live] + margin * bounds[live]).max() - tolerance)
 
 
 def _match(
@@ -170,16 +341,25 @@ def track_modes(
     Returns ``values`` (n_speeds, 2n) and ``vectors`` (n_speeds, 2n, 2n): column j of every
     speed belongs to the same branch j. Branches are ordered at the first speed by frequency.
     """
-    values, vectors = [], []
+    values, vectors, _ = _track(factory, speeds)
+    return values, vectors
+
+
+def _track(
+    factory: StateMatrixFactory, speeds: Sequence[float]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`track_modes` plus the round-off bound of every tracked eigenvalue (1/s)."""
+    values, vectors, bounds = [], [], []
     for k, speed in enumerate(speeds):
-        w, v = np.linalg.eig(factory(float(speed)))  # numpy returns unit-norm eigenvectors
+        w, v, b = factory.solve(float(speed))
         if k == 0:
             order = np.lexsort((w.real, w.imag))
         else:
             order = _match(values[-1], vectors[-1], w, v)
         values.append(w[order])
         vectors.append(v[:, order])
-    return np.array(values), np.array(vectors)
+        bounds.append(b[order])
+    return np.array(values), np.array(vectors), np.array(bounds)
 
 
 #: Coordinate groups for mode naming: indices into the 17 lateral coordinates.
@@ -281,6 +461,11 @@ class StabilityResult:
     unstable_at_start : True when the vehicle is already unstable at the lowest speed
     tracked : False when computed with ``track_modes=False``: eigenvalues per speed are then
         sorted by real part (not branches) and labels are empty
+    real_part_bounds : (n_speeds, 34) 1/s, how far round-off may have moved each eigenvalue
+        (see :meth:`StateMatrixFactory.round_off_bounds`), or None
+    indeterminate_range : ``(low, high)`` m/s when round-off prevents a verdict: instability is
+        possible from ``low`` and certain from ``high`` (None: not certain anywhere in the
+        range); ``critical_speed`` is then None. None when the verdict stands.
     """
 
     vehicle: str
@@ -298,6 +483,23 @@ class StabilityResult:
     conicity: float | None = None
     options: StabilityOptions = field(default_factory=StabilityOptions)
     tracked: bool = True
+    real_part_bounds: np.ndarray | None = None
+    indeterminate_range: tuple[float, float | None] | None = None
+
+    @property
+    def indeterminate(self) -> bool:
+        """True when round-off in the model matrices prevents a verdict (see
+        :attr:`indeterminate_range`): a badly conditioned model, e.g. very stiff springs."""
+        return self.indeterminate_range is not None
+
+    @property
+    def verdict(self) -> str:
+        """``"critical speed"``, ``"stable"``, ``"unstable at start"`` or ``"indeterminate"``."""
+        if self.indeterminate:
+            return "indeterminate"
+        if self.critical_speed is not None:
+            return "critical speed"
+        return "unstable at start" if self.unstable_at_start else "stable"
 
     @cached_property
     def labels(self) -> np.ndarray:
@@ -324,13 +526,26 @@ class StabilityResult:
 
     @property
     def branch_names(self) -> list[str]:
-        """One name per branch: its label at V_c if there is one, else at the top speed."""
+        """One name per branch: its label where it is first unstable (at V_c for the critical
+        branch, at the range start when unstable there), else at V_c or the top speed.
+
+        Labels may change along a branch (a hunting mode's creepage grows with speed past V_c):
+        the name is taken where the branch matters, so a legend names the unstable mode as it is
+        where it is unstable.
+        """
         if not self.tracked:
             return ["untracked"] * self.eigenvalues.shape[1]
-        k = -1
+        n = len(self.speeds)
+        k = n - 1
         if self.critical_speed is not None:
-            k = int(np.searchsorted(self.speeds, self.critical_speed).clip(0, len(self.speeds) - 1))
-        return [str(s) for s in self.labels[k]]
+            k = int(np.searchsorted(self.speeds, self.critical_speed).clip(0, n - 1))
+        labels = self.labels
+        unstable = self.eigenvalues.real > self.options.real_part_tolerance
+        names = []
+        for j in range(self.eigenvalues.shape[1]):
+            hits = np.nonzero(unstable[:, j])[0]
+            names.append(str(labels[hits[0] if hits.size else k, j]))
+        return names
 
     def summary(self) -> str:
         """A few human-readable lines."""
@@ -343,6 +558,20 @@ class StabilityResult:
                 f"{head}\ncritical speed: {self.critical_speed:.2f} m/s "
                 f"({self.critical_speed_kmh:.1f} km/h)\ncritical mode: {self.critical_mode}, "
                 f"{self.critical_frequency_hz:.3f} Hz at V_c"
+            )
+        if self.indeterminate:
+            low, high = self.indeterminate_range
+            worst = float(np.abs(self.eigenvalues).max())
+            certain = (
+                f"unstable for certain from {high:.2f} m/s"
+                if high is not None
+                else "not unstable for certain anywhere in the range"
+            )
+            return (
+                f"{head}\ncritical speed: cannot be determined to "
+                f"{self.options.speed_tolerance:g} m/s: round-off in the model matrices "
+                f"(badly conditioned: largest |eigenvalue| {worst:.3g} 1/s, e.g. very stiff "
+                f"springs) leaves the verdict open from {low:.2f} m/s; {certain} (range {rng})"
             )
         if self.unstable_at_start:
             return (
@@ -357,12 +586,17 @@ class StabilityResult:
             "vehicle": self.vehicle,
             "backend": self.backend,
             "conicity": self.conicity,
+            "verdict": self.verdict,
             "critical_speed_m_s": self.critical_speed,
             "critical_speed_km_h": self.critical_speed_kmh,
             "critical_mode": self.critical_mode,
             "critical_frequency_hz": self.critical_frequency_hz,
             "stable_in_range": self.stable_in_range,
             "unstable_at_start": self.unstable_at_start,
+            "indeterminate": self.indeterminate,
+            "indeterminate_range_m_s": (
+                None if self.indeterminate_range is None else list(self.indeterminate_range)
+            ),
             "speed_range_m_s": [float(self.speeds[0]), float(self.speeds[-1])],
         }
 
@@ -420,7 +654,11 @@ class StabilityResult:
 
 
 def _first_unstable(
-    factory: StateMatrixFactory, speeds: np.ndarray, growth: np.ndarray, options: StabilityOptions
+    factory: StateMatrixFactory,
+    speeds: np.ndarray,
+    growth: np.ndarray,
+    options: StabilityOptions,
+    margin: float = 0.0,
 ) -> tuple[float, float] | None:
     """Bracket ``(stable speed, unstable speed)`` around the lowest crossing, or None.
 
@@ -435,7 +673,7 @@ def _first_unstable(
     for k in range(1, stop):
         if growth[k] >= growth[k - 1] and growth[k] >= growth[k + 1]:
             res = minimize_scalar(
-                lambda v: -factory.growth(v, tolerance=options.real_part_tolerance),
+                lambda v: -factory.growth(v, options.real_part_tolerance, margin),
                 bounds=(speeds[k - 1], speeds[k + 1]),
                 method="bounded",
                 options={"xatol": options.speed_tolerance},
@@ -447,47 +685,130 @@ def _first_unstable(
     return None
 
 
+def _first_crossing(
+    factory: StateMatrixFactory,
+    points: Sequence[float],
+    known: dict[float, float],
+    options: StabilityOptions,
+    margin: float,
+) -> float | None:
+    """Lowest speed among increasing ``points`` (refined between them) where the growth with
+    ``margin`` turns positive; None if it stays <= 0. ``known`` caches growth by speed."""
+
+    def g(v: float) -> float:
+        if v not in known:
+            known[v] = factory.growth(v, options.real_part_tolerance, margin)
+        return known[v]
+
+    previous = None
+    for v in points:
+        if g(v) > 0:
+            if previous is None:
+                return float(v)
+            return float(
+                brentq(
+                    lambda u: factory.growth(u, options.real_part_tolerance, margin),
+                    previous,
+                    v,
+                    xtol=options.speed_tolerance / 4,
+                )
+            )
+        previous = v
+    return None
+
+
+def _indeterminate_range(
+    factory: StateMatrixFactory,
+    speeds: np.ndarray,
+    values: np.ndarray,
+    bounds: np.ndarray,
+    options: StabilityOptions,
+    estimate: float | None,
+) -> tuple[float, float | None] | None:
+    """Where round-off leaves the verdict open: (lowest speed at which instability is possible,
+    lowest at which it is certain or None), or None when V_c is settled to ``speed_tolerance``
+    (``estimate``: the computed V_c, None if the computed growth never turns positive)."""
+    tol, dv = options.real_part_tolerance, options.speed_tolerance
+
+    def grid(margin: float) -> dict[float, float]:
+        return {
+            float(v): _growth(w, b, tol, margin)
+            for v, w, b in zip(speeds, values, bounds, strict=True)
+        }
+
+    possible, certain = grid(+1.0), grid(-1.0)
+    if estimate is not None:
+        below = [float(v) for v in speeds if v < estimate - dv]
+        start = max(estimate - dv, float(speeds[0]))
+        low = _first_crossing(factory, [*below, start], possible, options, +1.0)
+        if low is None:
+            stop = min(estimate + dv, float(speeds[-1]))
+            if _first_crossing(factory, [stop], certain, options, -1.0) is not None:
+                return None  # stable for certain below V_c - tol, unstable for certain above
+            low = start
+    else:
+        low = _first_crossing(factory, [float(v) for v in speeds], possible, options, +1.0)
+        if low is None:
+            return None  # stable for certain over the whole range
+    above = [float(v) for v in speeds if v > low]
+    high = _first_crossing(factory, [low, *above], certain, options, -1.0)
+    if high is not None and high <= low:
+        return None  # unstable for certain from the range start
+    return low, high
+
+
 def analyse(
     matrices: LateralMatrices,
     options: StabilityOptions | None = None,
     vehicle_name: str = "",
     conicity: float | None = None,
 ) -> StabilityResult:
-    """Stability analysis of given lateral matrices over the options' speed grid."""
-    options = options or StabilityOptions()
+    """Stability analysis of given lateral matrices over the options' speed grid.
+
+    Each eigenvalue carries its round-off bound (:meth:`StateMatrixFactory.round_off_bounds`).
+    A mode is unstable when its real part exceeds ``real_part_tolerance``; V_c is where the
+    computed growth crosses zero. When the bounds leave the crossing open by more than
+    ``speed_tolerance`` (a badly conditioned, e.g. very stiff, model) no V_c is given: the
+    result is ``indeterminate`` with the speed range where round-off prevents a verdict.
+    """
+    if options is None:
+        options = StabilityOptions()
+    elif not isinstance(options, StabilityOptions):
+        raise StabilityInputError(
+            f"options: must be a StabilityOptions (got {type(options).__name__}); e.g. "
+            f"StabilityOptions(speed_min=5, speed_max=150)"
+        )
     factory = StateMatrixFactory(matrices)
     speeds = options.speeds
+    tol = options.real_part_tolerance
     if options.track_modes:
-        values, vectors = track_modes(factory, speeds)
+        values, vectors, bounds = _track(factory, speeds)
     else:
-        values = np.array(
-            [np.sort_complex(np.linalg.eigvals(factory(float(v))))[::-1] for v in speeds]
-        )
         vectors = None
-    growth = np.array(
-        [
-            factory.growth(float(v), w, options.real_part_tolerance)
-            for v, w in zip(speeds, values, strict=True)
-        ]
-    )
+        solved = [factory.solve(float(v))[::2] for v in speeds]
+        order = [np.argsort(-w.real, kind="stable") for w, _ in solved]
+        values = np.array([w[o] for (w, _), o in zip(solved, order, strict=True)])
+        bounds = np.array([b[o] for (_, b), o in zip(solved, order, strict=True)])
+    growth = np.array([_growth(w, b, tol, 0.0) for w, b in zip(values, bounds, strict=True)])
     first = _first_unstable(factory, speeds, growth, options)
     critical = mode = freq = branch = None
-    unstable_at_start = first is not None and first[1] == speeds[0]
-    if first is not None and not unstable_at_start:
+    if first is not None and first[1] != speeds[0]:
         lo, hi = first
-        critical = brentq(
-            lambda v: factory.growth(v, tolerance=options.real_part_tolerance),
-            lo,
-            hi,
-            xtol=options.speed_tolerance,
-        )
+        critical = brentq(lambda v: factory.growth(v, tol), lo, hi, xtol=options.speed_tolerance)
+    undecided = _indeterminate_range(factory, speeds, values, bounds, options, critical)
+    unstable_at_start = first is not None and first[1] == speeds[0] and undecided is None
+    if undecided is not None:
+        critical = None
+    if critical is not None:
+        lo, hi = first
         # the crossing mode is the least-damped one just past V_c (Brent's root may lie on
         # either side of the crossing; a neutral mode could win exactly at it); its shape is
         # taken there, 0.01 m/s from V_c, its frequency at V_c itself
         past = min(critical + options.speed_tolerance, hi)
-        w, v = np.linalg.eig(factory(past))
-        top = int(np.argmax(w.real + 1e-12 * np.sign(w.imag)))  # upper half-plane member
-        if w[top].imag < 0:
+        w, v, b = factory.solve(past)
+        live = np.isfinite(b)
+        top = int(np.argmax(np.where(live, w.real + 1e-12 * np.sign(w.imag), -np.inf)))
+        if w[top].imag < 0:  # its upper half-plane member
             top = int(np.argmin(np.abs(w - w[top].conjugate())))
         at_vc = np.linalg.eigvals(factory(critical))
         w_c = at_vc[int(np.argmin(np.abs(at_vc - w[top])))]
@@ -508,11 +829,13 @@ def analyse(
         critical_mode=mode,
         critical_frequency_hz=None if freq is None else float(freq),
         critical_branch=branch,
-        stable_in_range=first is None,
+        stable_in_range=first is None and undecided is None,
         unstable_at_start=bool(unstable_at_start),
         conicity=conicity,
         options=options,
         tracked=options.track_modes,
+        real_part_bounds=bounds,
+        indeterminate_range=undecided,
     )
 
 
@@ -530,6 +853,11 @@ def critical_speed(
     options
         Speed range (m/s), grid and tolerances.
     """
+    if not isinstance(vehicle, Vehicle):
+        raise VehicleError(
+            f"vehicle: must be a Vehicle (got {type(vehicle).__name__} {vehicle!r}); e.g. "
+            f"railmdo.vehiclemodels.vehicle.load_vehicle('he_mcphee_2005')"
+        )
     if not isinstance(backend, Backend):
         raise TypeError(
             f"backend: expected a Backend object such as railmdo.adapters.get_backend('exudyn') "
