@@ -21,7 +21,7 @@ import uuid
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 import numpy as np
 from railmdo.mdo.algorithms import Optimizer, check_runs, make_algorithm, slsqp
@@ -91,6 +91,10 @@ class Study:
         Stream for progress output; None for silence (default: stderr).
     feasibility_tol
         Tolerance on constraints when deciding feasibility.
+    evaluator
+        Where evaluations run instead of ``workers``: an object with ``bind(formulation)``
+        returning a batch evaluator, e.g. ``DaskEvaluator("tcp://HOST:8786")``; the caller
+        closes it. It does not change results, so a study may be resumed on another.
     """
 
     disciplines: Sequence[Discipline]
@@ -111,6 +115,7 @@ class Study:
     chunksize: int | None = None
     progress: TextIO | None = sys.stderr
     feasibility_tol: float = 1e-6
+    evaluator: Any = None
 
     # -- validation ------------------------------------------------------------------------
     def validate(self) -> tuple[Formulation, Utility]:
@@ -141,6 +146,8 @@ class Study:
             isinstance(tol, (int, float)) and not isinstance(tol, bool) and 0 <= tol < math.inf
         ):
             raise ValueError(f"feasibility_tol: must be a finite number >= 0, got {tol!r}")
+        if self.evaluator is not None and not callable(getattr(self.evaluator, "bind", None)):
+            raise TypeError("evaluator: must have bind(formulation), e.g. DaskEvaluator(...)")
         form = self.formulation.build(self.disciplines)
         vnames = {v.name for v in self.variables}
         clash = sorted(vnames & {c.name for c in form.couplings})
@@ -316,6 +323,7 @@ class _Run:
         mda = Formulation("nominal_mda", (CoupledGroup("nominal", tuple(s.disciplines)),))
         names = [v.name for v in s.variables]
         evaluator = SerialEvaluator(mda) if s.workers == 1 else ProcessPoolEvaluator(mda, 1)
+        evaluator = s.evaluator.bind(mda) if s.evaluator is not None else evaluator
         runner = DesignEvaluator(
             mda, names, evaluator, self.store, model_hash(self.model, mda.signature()), s.seed
         )
@@ -340,6 +348,7 @@ class _Run:
             remove_checkpoint(ckpt)
         self.store = EvaluationStore(s.store)
         evaluator = make_evaluator(self.form, s.workers, s.chunksize)
+        evaluator = s.evaluator.bind(self.form) if s.evaluator is not None else evaluator
         self.runner = DesignEvaluator(
             self.form, self.names, evaluator, self.store, self.model, s.seed, s.on_failure
         )
