@@ -441,6 +441,8 @@ class DaskEvaluator:
                 continue
             except TimeoutError:
                 pass
+            except Exception:  # FuturesCancelledError: the cancelled ones are done
+                continue
             if client.status != "running":
                 raise SchedulerLostError(self._lost_message(f"client is {client.status}"))
             if not self._call(client.nthreads):
