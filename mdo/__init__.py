@@ -30,6 +30,7 @@ _EXPORTS = {
     "BatchEvaluator": "railmdo.mdo.evaluator",
     "SerialEvaluator": "railmdo.mdo.evaluator",
     "ProcessPoolEvaluator": "railmdo.mdo.evaluator",
+    "DaskEvaluator": "railmdo.mdo.distributed",
     "Study": "railmdo.mdo.study",
     "StudyResult": "railmdo.mdo.results",
 }

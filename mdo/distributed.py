@@ -474,7 +474,7 @@ class DaskEvaluator:
                 reason = getattr(exc, "reason", None) or type(exc).__name__
             raise SchedulerLostError(self._lost_message(f"tasks cancelled: {reason}"))
         exc = fut.exception()
-        if isinstance(exc, dd.KilledWorker):
+        if isinstance(exc, getattr(dd, "KilledWorker", None) or dd.scheduler.KilledWorker):
             return [], True
         if isinstance(exc, WorkerVersionError):  # a worker of another version joined
             raise WorkerVersionError(str(exc))

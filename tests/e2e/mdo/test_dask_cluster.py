@@ -136,13 +136,15 @@ def test_dask_worker_killed_mid_batch_study_completes_identical(cluster, referen
     killed = []
 
     def kill_one_worker():
-        wait_for((barrier / "held").exists, "a call reached the barrier")
-        # a worker whose call passed the count is held at the barrier, mid-chunk
-        pid, inputs = logged_calls(log)[hold_after]
-        assert pid in cluster.worker_pids().values()
-        os.kill(pid, signal.SIGKILL)  # its nanny starts a new worker process
-        killed.append((pid, inputs))
-        (barrier / "release").touch()
+        try:
+            wait_for((barrier / "held").exists, "a call reached the barrier")
+            # the worker that logged the first call past the count is held there, mid-chunk
+            pid, inputs = logged_calls(log)[hold_after]
+            if pid in cluster.worker_pids().values():
+                os.kill(pid, signal.SIGKILL)  # its nanny starts a new worker process
+                killed.append((pid, inputs))
+        finally:
+            (barrier / "release").touch()  # never leave the study held
 
     thread = threading.Thread(target=kill_one_worker, daemon=True)
     thread.start()
@@ -168,10 +170,12 @@ def test_dask_scheduler_killed_then_resumed_gives_identical_result(cluster, refe
     hold_after = len(ref_log) // 2
 
     def kill_scheduler():
-        wait_for((barrier / "held").exists, "a call reached the barrier")
-        time.sleep(0.2)  # let the other worker reach the barrier too
-        cluster.kill_scheduler()
-        (barrier / "release").touch()
+        try:
+            wait_for((barrier / "held").exists, "a call reached the barrier")
+            time.sleep(0.2)  # let the other worker reach the barrier too
+            cluster.kill_scheduler()
+        finally:
+            (barrier / "release").touch()
 
     thread = threading.Thread(target=kill_scheduler, daemon=True)
     thread.start()

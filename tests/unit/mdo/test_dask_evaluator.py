@@ -4,7 +4,7 @@ import os
 import sys
 
 import dask
-import distributed  # noqa: F401  (loads its config defaults before dask.config.set)
+import distributed  # (imported first: loads its config defaults before dask.config.set)
 import psutil
 import pytest
 from railmdo.mdo.distributed import (
@@ -152,3 +152,23 @@ def test_an_unreachable_scheduler_is_a_clear_error():
 
     with pytest.raises(DaskClusterError, match="cannot reach the Dask scheduler at tcp://"):
         DaskEvaluator("tcp://127.0.0.1:9", connect_timeout=1)
+
+
+def test_a_scheduler_without_workers_is_a_clear_error_not_a_hang():
+    from railmdo.mdo.distributed import NoWorkersError
+
+    with distributed.LocalCluster(
+        n_workers=0, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0"
+    ) as cluster:
+        f = faulty_formulation()
+        with DaskEvaluator(cluster.scheduler_address, formulation=f, worker_timeout=0.5) as ev:
+            with pytest.raises(NoWorkersError, match="start workers with `dask worker tcp://"):
+                list(ev.run([Task(0, {"a": 0.0, "b": 0.0})]))
+
+
+def test_study_refuses_an_evaluator_it_cannot_bind():
+    from railmdo.mdo import AllInOne, Study, sellar
+
+    study = Study(sellar.disciplines(), sellar.design_variables(), AllInOne(), evaluator=object())
+    with pytest.raises(TypeError, match=r"evaluator: must have bind\(formulation\)"):
+        study.run()
