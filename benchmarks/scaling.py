@@ -8,11 +8,12 @@ Usage::
 
 Part 1. A batch of ``--designs`` designs, each costing ``--seconds`` (busy CPU by default,
 ``--kind sleep`` to see orchestration alone, free of the CPU contention of a shared machine),
-is evaluated in this process (the floor, T1), on a local process pool of 1 and 2 workers
+is evaluated in this process, on a local process pool of 1 and 2 workers
 and on a Dask cluster of 1 and 2 workers started as real processes on 127.0.0.1 (``dask
 scheduler`` / ``dask worker``). Each executor is warmed up by one batch first; medians over
-``--repeats``. Efficiency on w workers = T1 / (w * T(w)); overhead per design =
-(w * T(w) - T1) / n, also as a share of the design's own cost. Targets: >= 90 % on 2 Dask
+``--repeats``. The floor is the work itself, timed inside every task in the same run (W):
+efficiency on w workers = W / (w * T(w)); overhead per task = (w * T(w) - W) / n, also as a
+share of the task's own time. Targets: >= 90 % on 2 Dask
 workers, overhead < 2 % of the evaluation time.
 
 The design is pluggable: ``--problem MODULE:FACTORY`` names a function
@@ -112,28 +113,39 @@ def drain(evaluator, tasks) -> None:
     assert got == len(tasks)
 
 
+def timed(evaluator, tasks, repeats: int) -> list[tuple[float, float]]:
+    """``(wall time, sum of the task times measured where they ran)`` per repeat."""
+    runs = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        work, got = 0.0, 0
+        for batch in evaluator.run(tasks):
+            got += len(batch)
+            work += sum(r.wall_time for _, r in batch)
+        runs.append((time.perf_counter() - t0, work))
+        assert got == len(tasks)
+    return runs
+
+
 def part1(args, folder: Path) -> dict:
     disciplines, _ = load_problem(args.problem, args.seconds, args.kind)
     form = Hybrid().build(disciplines)
     tasks = tasks_for(form, args.designs, 1)
     warm = tasks_for(form, max(8, args.designs // 4), 2)
     n = len(tasks)
-    serial = SerialEvaluator(form)
-    t1 = median_time(lambda: drain(serial, tasks), args.repeats)
-    times: dict[tuple[str, int], float] = {}
+    runs = {("serial", 1): timed(SerialEvaluator(form), tasks, args.repeats)}
     for w in (1, 2):
         with ProcessPoolEvaluator(form, w) as pool:
             pool.start()
             drain(pool, warm)
-            times["pool", w] = median_time(lambda p=pool: drain(p, tasks), args.repeats)
+            runs["pool", w] = timed(pool, tasks, args.repeats)
         with LoopbackCluster(workers=w, folder=folder / f"dask{w}") as cluster:
             with DaskEvaluator(cluster.address, formulation=form) as ev:
                 drain(ev, warm)
-                times["dask", w] = median_time(lambda e=ev: drain(e, tasks), args.repeats)
+                runs["dask", w] = timed(ev, tasks, args.repeats)
                 chunk = ev.chunk_size(n)
                 if w == 1:  # the fixed cost of a batch: one trivial task, round trip
-                    tiny = SyntheticDesign(0.0, "sleep")
-                    tiny_ev = ev.bind(Hybrid().build([tiny]))
+                    tiny_ev = ev.bind(Hybrid().build([SyntheticDesign(0.0, "sleep")]))
                     one = tasks_for(tiny_ev.formulation, 1, 3)
                     drain(tiny_ev, one)
                     batch_cost = median_time(lambda e=tiny_ev, o=one: drain(e, o), 20)
@@ -141,29 +153,32 @@ def part1(args, folder: Path) -> dict:
                     raw_cost = median_time(
                         lambda c=client: c.submit(abs, -1, pure=False).result(), 20
                     )
-    per_task = t1 / n
     print(
         f"Part 1: {args.designs} designs x {len(form.groups)} task(s), {args.kind} "
-        f"{args.seconds * 1e3:.0f} ms per task; medians of {args.repeats}"
+        f"{args.seconds * 1e3:.0f} ms per task; medians of {args.repeats}. The floor is the "
+        "task time measured inside each task in the same run (on a loaded machine a busy "
+        "task overruns its nominal time; the floor sees that, the ratio does not)"
     )
-    print(f"  in process (floor) T1 = {t1:.3f} s, {per_task * 1e3:.2f} ms per task")
-    print("  executor  workers  wall [s]  efficiency  overhead/task [ms]  share of task")
-    res = {"t1": t1, "per_task": per_task, "tasks": n, "batch_cost": batch_cost}
-    res["raw_cost"] = raw_cost
-    for (kind, w), t in sorted(times.items()):
-        eff = t1 / (w * t)
-        over = (w * t - t1) / n
-        res[kind, w] = {"wall": t, "efficiency": eff, "overhead": over}
+    print("  executor  workers  wall [s]  task [ms]  efficiency  overhead/task [ms]  share of task")
+    res = {"tasks": n, "batch_cost": batch_cost, "raw_cost": raw_cost, "chunk": chunk}
+    for (kind, w), rs in runs.items():
+        wall = statistics.median(r[0] for r in rs)
+        eff = statistics.median(work / (w * t) for t, work in rs)
+        over = statistics.median((w * t - work) / n for t, work in rs)
+        per_task = statistics.median(work / n for _, work in rs)
+        res[kind, w] = {"wall": wall, "efficiency": eff, "overhead": over, "task": per_task}
         print(
-            f"  {kind:8s}  {w:7d}  {t:8.3f}  {100 * eff:9.1f} %  {over * 1e3:18.3f}  "
-            f"{100 * over / per_task:11.2f} %"
+            f"  {kind:8s}  {w:7d}  {wall:8.3f}  {per_task * 1e3:9.2f}  {100 * eff:9.1f} %  "
+            f"{over * 1e3:18.3f}  {100 * over / per_task:11.2f} %"
         )
+    res["per_task"] = res["serial", 1]["task"]
     for w in (1, 2):
         d = res["dask", w]["overhead"] - res["pool", w]["overhead"]
         print(f"  Dask minus local pool, {w} worker(s): {d * 1e3:+.3f} ms per task")
     print(
-        f"  Dask chunk size chosen: {chunk} tasks; fixed cost of one batch "
-        f"(1 trivial task, round trip): {batch_cost * 1e3:.1f} ms"
+        f"  Dask chunk size chosen: {chunk} tasks; fixed cost of one batch (1 trivial task, "
+        f"round trip): {batch_cost * 1e3:.1f} ms; plain Dask submit().result(): "
+        f"{raw_cost * 1e3:.1f} ms"
     )
     return res
 

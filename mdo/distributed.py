@@ -164,8 +164,8 @@ class DaskEvaluator:
         (from the task times measured in earlier batches), never more than
         ``ceil(n / (4 * workers))`` so that every worker gets several chunks.
     target_chunk_seconds
-        Work per chunk (s) the automatic chunk size aims at; Dask's per-task cost is a few
-        ms, so 0.5 s keeps it well under 2 %.
+        Work per chunk (s) the automatic chunk size aims at; a Dask task costs a few ms of
+        scheduling, so 0.5 s of work keeps that around 1 % or less.
     security
         A ``distributed.security.Security`` (TLS certificates) for a ``tls://`` address; None
         reads Dask's configuration (``distributed.comm.tls.*``).
@@ -252,10 +252,13 @@ class DaskEvaluator:
             scheduler_port=0,
             dashboard_address="127.0.0.1:0",  # None would still take port 8787
         )
+        client = None
         try:
             client = dd.Client(cluster)
             ev = cls(client, **options)
         except BaseException:
+            if client is not None:
+                client.close()
             cluster.close()
             raise
         ev._cluster, ev._owner, ev.address = cluster, True, cluster.scheduler_address
