@@ -184,7 +184,7 @@ class ExudynBackend(BackendBase):
     """Vehicle models built and linearized in Exudyn."""
 
     name = "exudyn"
-    capabilities = frozenset({Capability.LATERAL, Capability.MASS_MATRIX})
+    capabilities = frozenset({Capability.LATERAL, Capability.MASS_MATRIX, Capability.VERTICAL})
 
     def lateral_matrices(self, vehicle: Vehicle) -> LateralMatrices:
         model = build_model(build_layout(vehicle))
@@ -206,6 +206,14 @@ class ExudynBackend(BackendBase):
             C_gyro=C2 - C0,
             backend=self.name,
         )
+
+    def vertical_matrices(self, vehicle: Vehicle, carbody=None):
+        """The 36-DOF ride model (a ``VerticalMatrices``); ``carbody`` defaults to that of
+        ``RideOptions()``. Engine code: :mod:`railmdo.adapters.exudyn_vertical`."""
+        from railmdo.adapters.exudyn_vertical import vertical_matrices
+        from railmdo.vehiclemodels.ride import default_carbody
+
+        return vertical_matrices(vehicle, carbody or default_carbody(vehicle), self.name)
 
     def mass_matrix(self, vehicle: Vehicle, configuration: np.ndarray | None = None) -> MassMatrix:
         layout = build_layout(vehicle)

@@ -99,7 +99,7 @@ class ReferenceBackend(BackendBase):
     """Hand-assembled numpy model: the independent route for cross-checks."""
 
     name = "reference"
-    capabilities = frozenset({Capability.LATERAL})
+    capabilities = frozenset({Capability.LATERAL, Capability.VERTICAL})
 
     def lateral_matrices(self, vehicle: Vehicle) -> LateralMatrices:
         layout = build_layout(vehicle)
@@ -127,3 +127,11 @@ class ReferenceBackend(BackendBase):
             C_gyro=Cg[sel],
             backend=self.name,
         )
+
+    def vertical_matrices(self, vehicle: Vehicle, carbody=None):
+        """The 36-DOF ride model (a ``VerticalMatrices``); ``carbody`` defaults to that of
+        ``RideOptions()``. Engine code: :mod:`railmdo.adapters.reference_vertical`."""
+        from railmdo.adapters.reference_vertical import vertical_matrices
+        from railmdo.vehiclemodels.ride import default_carbody
+
+        return vertical_matrices(vehicle, carbody or default_carbody(vehicle), self.name)

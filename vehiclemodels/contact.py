@@ -133,6 +133,23 @@ def hertz_contact(
     return HertzContact(a=float(a), b=float(b), normal_load=float(normal_load))
 
 
+def hertz_normal_stiffness(contact: HertzContact, young_modulus: float, poisson: float) -> float:
+    """Linearized normal stiffness dN/d(delta) in N/m of a Hertz contact at its load.
+
+    Approach of an elliptical contact (Johnson, "Contact Mechanics", 1985, sec. 3.5, with
+    identical materials, E* = E / (2 (1 - nu^2))): ``delta = p0 b K(e) / E*`` with the
+    maximum pressure ``p0 = 3 N / (2 pi a b)``, b the smaller semi-axis and K the complete
+    elliptic integral of the ellipse's eccentricity e. delta grows as N^(2/3), so the
+    stiffness is ``3 N / (2 delta)``. For a circle (a = b, K = pi/2) this is delta = a^2 / R.
+    """
+    a, b = max(contact.a, contact.b), min(contact.a, contact.b)
+    e2 = 1.0 - (b / a) ** 2
+    p0 = 3 * contact.normal_load / (2 * math.pi * a * b)
+    e_star = young_modulus / (2 * (1 - poisson**2))
+    delta = p0 * b * float(ellipk(e2)) / e_star
+    return 1.5 * contact.normal_load / delta
+
+
 def static_wheel_loads(vehicle: Vehicle) -> np.ndarray:
     """Static vertical wheel loads in N, shape (4 wheelsets, 2 wheels: left, right).
 

@@ -105,3 +105,56 @@ def stability_figure(result: StabilityResult, path: str | Path | None = None):
     if path is not None:
         fig.savefig(Path(path), dpi=110)
     return fig
+
+
+def ride_figure(result, path: str | Path | None = None):
+    """Ride result: car body acceleration PSDs with the A_R weighting overlaid, the
+    1/3-octave band RMS chart (weighted) and the mode table. Returns the figure; saves it as
+    PNG when ``path`` is given."""
+    from railmdo.vehiclemodels.comfort import nominal_band_label, weighting
+
+    fig = _figure(figsize=(15, 5.5), layout="constrained")
+    ax_psd, ax_band, ax_modes = fig.subplots(1, 3, width_ratios=[1.2, 1.2, 0.9])
+    f = result.frequencies_hz
+    name = result.options.weighting
+    for i, label in enumerate(result.section_labels):
+        ax_psd.loglog(f, result.acceleration_psd[i], lw=1.0, label=label)
+    ax_psd.set_xlabel("frequency (Hz)")
+    ax_psd.set_ylabel("vertical acceleration PSD ((m/s^2)^2/Hz)")
+    ax_psd.set_xlim(result.options.f_min, result.options.f_max)
+    ax_psd.legend(fontsize=8, loc="lower left")
+    ax_w = ax_psd.twinx()
+    ax_w.semilogx(f, weighting(name, f), "k--", lw=1.0)
+    ax_w.set_ylabel(f"weighting {name} (dashed)")
+    ax_w.set_ylim(0, 1.3)
+    ax_psd.set_title("car body floor acceleration")
+    bands = result.band_rms[name]
+    centres = result.band_centres_hz
+    width = 0.8 / bands.shape[0]
+    pos = np.arange(len(centres))
+    for i, label in enumerate(result.section_labels):
+        ax_band.bar(pos + (i - bands.shape[0] / 2 + 0.5) * width, bands[i], width, label=label)
+    ax_band.set_xticks(pos, [nominal_band_label(c) for c in centres], rotation=90, fontsize=7)
+    ax_band.set_xlabel("1/3-octave band centre (Hz)")
+    ax_band.set_ylabel(f"band RMS, weighted {name} (m/s^2)")
+    ax_band.set_title(f"A_R = {result.ride_index:.4f}")
+    ax_modes.axis("off")
+    rows = [
+        [m["name"], f"{m['frequency_hz']:.2f}", f"{100 * m['damping_ratio']:.1f}"]
+        for m in result.modes
+        if m["frequency_hz"] <= result.options.f_max
+    ]
+    if rows:
+        table = ax_modes.table(
+            cellText=rows, colLabels=["mode", "f (Hz)", "zeta (%)"], loc="upper center"
+        )
+        table.auto_set_font_size(False)
+        table.set_fontsize(7)
+        table.scale(1.0, 1.1)
+    ax_modes.set_title("modes in the analysis range")
+    fig.suptitle(
+        f"vertical ride: {result.vehicle} ({result.backend}), {result.track}, {result.speed:g} m/s"
+    )
+    if path is not None:
+        fig.savefig(Path(path), dpi=110)
+    return fig

@@ -82,6 +82,31 @@ class MassMatrix:
     backend: str = ""
 
 
+@dataclass(frozen=True)
+class VerticalMatrices:
+    """Linear vertical ride model ``M q'' + C q' + K q = B r(t)`` (36 coordinates).
+
+    ``coordinates`` label the 36 coordinates (car body segments and bogie frames y, z in m,
+    roll, pitch in rad; wheelsets z, roll). ``r`` are the rail heights under the eight wheels
+    (m, ``inputs``: wheelset-major, left then right); ``B`` (36 x 8) is the generalized force
+    per unit rail height (N/m, N m/m), acting through the wheel-rail contact springs. ``C``
+    includes the car body's structural damping. ``carbody`` is the
+    :class:`railmdo.vehiclemodels.carbody.FlexibleCarbody` the matrices were built for
+    (segments, joint stiffnesses, damping). Backends declaring ``VERTICAL`` implement
+    ``vertical_matrices(vehicle, carbody=None)``; None means the default car body of
+    :class:`railmdo.vehiclemodels.ride.RideOptions`.
+    """
+
+    coordinates: tuple[str, ...]
+    inputs: tuple[str, ...]
+    M: np.ndarray
+    K: np.ndarray
+    C: np.ndarray
+    B: np.ndarray
+    carbody: Any = None
+    backend: str = ""
+
+
 @runtime_checkable
 class Backend(Protocol):
     """The port every engine adapter implements.

@@ -1,0 +1,70 @@
+"""Exudyn backend, vertical ride model: the 36-DOF model as Exudyn bodies and connectors.
+
+Bodies of :func:`railmdo.vehiclemodels.ride_layout.vertical_layout` as ``RigidBodyRxyz``
+nodes (which linearize correctly, see ENGINE_NOTES) and its elements as
+``ConnectorRigidBodySpringDamper`` items, built by the stability model's
+:func:`railmdo.adapters.exudyn_backend.build_model`; the car body's structural damping is an
+``ObjectGenericODE2`` with that damping matrix on the five segments' nodes. One
+``ComputeLinearizedSystem`` gives M, K and D; the rows and columns of the 36 ride coordinates
+are kept (the others held at zero) and the input matrix is ``B = -K[q, rail z]``, the
+coupling of the model to the rail points' heights.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from railmdo.adapters.exudyn_backend import ExudynModel, build_model
+from railmdo.vehiclemodels.carbody import N_SEGMENTS, SEGMENT_COORDINATES, FlexibleCarbody
+from railmdo.vehiclemodels.layout import RIGID_INDEX
+from railmdo.vehiclemodels.port import VerticalMatrices
+from railmdo.vehiclemodels.ride_layout import (
+    INPUT_LABELS,
+    RAIL_INPUTS,
+    SEGMENTS,
+    VERTICAL_COORDINATES,
+    vertical_labels,
+    vertical_layout,
+)
+from railmdo.vehiclemodels.vehicle import Vehicle
+
+
+def build_vertical_model(vehicle: Vehicle, carbody: FlexibleCarbody) -> ExudynModel:
+    """The assembled Exudyn system of the ride model (including the rail points)."""
+    model = build_model(vertical_layout(vehicle, carbody), with_contacts=False)
+    mbs = model.mbs
+    # structural damping: the 20 x 20 matrix spread onto the segments' 6 node coordinates each
+    n = 6 * N_SEGMENTS
+    D = np.zeros((n, n))
+    local = [6 * i + RIGID_INDEX[c] for i in range(N_SEGMENTS) for c in SEGMENT_COORDINATES]
+    D[np.ix_(local, local)] = carbody.structural_damping
+    zeros = np.zeros((n, n))
+    mbs.AddObject(
+        {
+            "objectType": "GenericODE2",
+            "nodeNumbers": [model.nodes[b] for b in SEGMENTS],
+            "massMatrix": zeros,
+            "stiffnessMatrix": zeros,
+            "dampingMatrix": D,
+        }
+    )
+    mbs.Assemble()
+    return model
+
+
+def vertical_matrices(vehicle: Vehicle, carbody: FlexibleCarbody, name: str) -> VerticalMatrices:
+    """M, K, C, B of the ride model from Exudyn's linearization."""
+    model = build_vertical_model(vehicle, carbody)
+    M, K, D = model.mbs.ComputeLinearizedSystem()
+    q = model.coordinate_indices(VERTICAL_COORDINATES)
+    r = model.coordinate_indices(RAIL_INPUTS)
+    sel = np.ix_(q, q)
+    return VerticalMatrices(
+        coordinates=vertical_labels(),
+        inputs=INPUT_LABELS,
+        M=M[sel],
+        K=K[sel],
+        C=D[sel],
+        B=-K[np.ix_(q, r)],
+        carbody=carbody,
+        backend=name,
+    )
