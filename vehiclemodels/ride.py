@@ -83,13 +83,13 @@ class RideOptions:
     f_min: float = _param("Hz", 0.0, 1000.0, default=0.5, doc="lower end of the analysis range")
     f_max: float = _param("Hz", 0.0, 1000.0, default=80.0, doc="upper end of the analysis range")
     bending_frequency_hz: float = _param(
-        "Hz", 0.5, 200.0, default=8.0, doc="first free-free vertical bending frequency"
+        "Hz", 0.5, 1000.0, default=8.0, doc="first free-free vertical bending frequency"
     )
     torsion_frequency_hz: float = _param(
-        "Hz", 0.5, 200.0, default=10.0, doc="first free-free torsion frequency (assumption)"
+        "Hz", 0.5, 1000.0, default=10.0, doc="first free-free torsion frequency (assumption)"
     )
     lateral_frequency_hz: float = _param(
-        "Hz", 0.5, 200.0, default=12.0, doc="first free-free lateral frequency (assumption)"
+        "Hz", 0.5, 1000.0, default=12.0, doc="first free-free lateral frequency (assumption)"
     )
     shear_ratio: float = _param(
         "", 0.0, 1e6, default=10.0, doc="vertical shear / bending spring: k_s l_s^2 / k_b"

@@ -50,6 +50,16 @@ def run(args: argparse.Namespace, with_backends: bool) -> int:
             f"{agreement['max_relative_difference']:.2e} (tolerance {agreement['tolerance']:g})"
             f" -> {'ok' if agreement['passed'] else 'FAILED'}"
         )
+        from railmdo.adapters.conformance.vertical import ride_agreement
+
+        ride = ride_agreement(vehicle)
+        ok = ok and ride["passed"]
+        out["ride_backends"] = ride
+        lines.append(
+            f"ride model modes, exudyn vs reference: max relative difference "
+            f"{ride['max_relative_mode_difference']:.2e} (tolerance {ride['tolerance']:g})"
+            f" -> {'ok' if ride['passed'] else 'FAILED: ' + '; '.join(ride['problems'])}"
+        )
     out["passed"] = ok
     print(json.dumps(out, indent=2) if args.json else "\n".join(lines))
     return 0 if ok else 1
