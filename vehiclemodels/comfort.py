@@ -113,14 +113,29 @@ def cumulative_integral(f: np.ndarray, psd: np.ndarray) -> np.ndarray:
     return out
 
 
+def cumulative_simpson(f: np.ndarray, psd: np.ndarray) -> np.ndarray:
+    """Running integral by Simpson's rule, at the even nodes ``f[::2]``, along the last axis.
+
+    ``f`` has odd length and every odd node is the midpoint of its neighbours (as the ride
+    grid is built): each pair of intervals is one parabola, so the error is O(h^4) rather than
+    the trapezoid's O(h^2), which matters in the narrow dips of a response near a node.
+    """
+    h = f[2::2] - f[:-2:2]
+    inc = (h / 6.0) * (psd[..., :-2:2] + 4.0 * psd[..., 1::2] + psd[..., 2::2])
+    out = np.zeros((*psd.shape[:-1], len(h) + 1))
+    np.cumsum(inc, axis=-1, out=out[..., 1:])
+    return out
+
+
 def band_mean_squares(
     f: np.ndarray, psd: np.ndarray, edges: np.ndarray, cumulative: np.ndarray | None = None
 ) -> np.ndarray:
     """Mean square of a PSD (per Hz) in each band ``edges`` (n, 2), along the last axis.
 
     ``f`` must contain every band edge exactly (the ride grid does): the result is then the
-    trapezoidal integral over each band with no interpolation error at the edges. Pass the
-    :func:`cumulative_integral` when several band sets share one grid.
+    trapezoidal integral over each band with no interpolation error at the edges. Or pass a
+    running integral ``cumulative`` given at the nodes ``f`` (e.g. :func:`cumulative_simpson`
+    with ``f[::2]``); ``psd`` is then not used.
     """
     cum = cumulative_integral(f, psd) if cumulative is None else cumulative
     idx = np.searchsorted(f, edges.ravel())

@@ -7,11 +7,11 @@ problem, then for every frequency of the grid at once (no Python loop over frequ
 ``Y(omega) = O diag(1 / (i omega - lambda)) G E(omega)``, with E the wheelsets' delays
 ``exp(-i omega x_offset / V)`` (the leading wheelset is excited first). Output PSDs are
 ``sum_p |Y_p|^2 S_p`` over the two uncorrelated track processes p (vertical profile,
-cross-level). The grid is geometric (24 points per 1/3 octave), capped in spacing to resolve
-the delays' ripple (16 points per 1 / delay span), refined around every lightly damped mode
-(spacing zeta f / 2 within +-10 zeta f of the mode) and contains every band edge, so the
-trapezoidal band integrals converge to better than 0.1 % (tested against a grid four times as
-dense).
+cross-level). The grid is geometric (12 intervals per 1/3 octave), its spacing capped to
+resolve the delays' ripple (4 intervals per 1 / delay span), refined around every lightly
+damped mode (15 breakpoints within +-10 zeta f) and contains every band edge; each interval
+gets its midpoint and the integrals use Simpson's rule, so every RMS output converges to
+better than 0.1 % (tested against a grid four times as dense; measured 0.04 %).
 
 A_R (eq. 15) = sum over the five sections of the weighted RMS vertical acceleration (m/s^2,
 weighting ``options.weighting``, the 1985 ISO weighting by default) + upsilon x the sum over
@@ -34,7 +34,7 @@ from railmdo.vehiclemodels.comfort import (
     LATERAL_WEIGHTINGS,
     VERTICAL_WEIGHTINGS,
     band_mean_squares,
-    cumulative_integral,
+    cumulative_simpson,
     nominal_band_label,
     sperling_wz,
     third_octave_bands,
@@ -251,6 +251,15 @@ def modal_model(
     return ModalModel(lam, phi, output_map @ phi[:n], inputs, wheelset_offsets / speed)
 
 
+#: Frequency grid: intervals per 1/3 octave, intervals per period of the wheelsets' delay
+#: ripple (1 / delay span), breakpoints over +-10 zeta f around each lightly damped mode.
+#: Measured (tests/unit/vehiclemodels/test_ride.py): every RMS within 0.04 % of a grid 8 times
+#: as dense on both presets at 10-140 m/s.
+INTERVALS_PER_THIRD_OCTAVE = 12
+INTERVALS_PER_DELAY_PERIOD = 4
+POINTS_PER_MODE = 15
+
+
 def frequency_grid(
     f_min: float,
     f_max: float,
@@ -260,10 +269,11 @@ def frequency_grid(
     density: float = 1.0,
 ) -> np.ndarray:
     """The analysis grid (Hz): geometric, spacing-capped for the delay ripple, refined around
-    lightly damped modes, containing ``f_min``, ``f_max`` and every band edge exactly."""
+    lightly damped modes, containing ``f_min``, ``f_max`` and every band edge exactly at even
+    nodes, with the midpoint of every interval at the odd nodes (for Simpson's rule)."""
     lo, hi = min(f_min, edges.min()), max(f_max, edges.max())
-    ratio = 2.0 ** (1.0 / (3 * 24 * density))
-    cap = 1.0 / (16 * density * max(delay_span, 1e-6))
+    ratio = 2.0 ** (1.0 / (3 * INTERVALS_PER_THIRD_OCTAVE * density))
+    cap = 1.0 / (INTERVALS_PER_DELAY_PERIOD * density * max(delay_span, 1e-6))
     # geometric up to where its step reaches the cap, linear from there
     f_switch = min(max(cap / (ratio - 1.0), lo), hi)
     n_geo = max(int(math.ceil(math.log(f_switch / lo) / math.log(ratio))), 1)
@@ -273,14 +283,18 @@ def frequency_grid(
     freq = np.abs(eigenvalues.imag) / (2 * np.pi)
     zeta = -eigenvalues.real / np.abs(eigenvalues)
     light = (eigenvalues.imag > 0) & (zeta < 0.05) & (freq > lo) & (freq < hi)
-    n_ref = int(math.ceil(41 * density))
+    n_ref = int(math.ceil(POINTS_PER_MODE * density))
     for f_r, z in zip(freq[light], zeta[light], strict=True):
         width = max(z, 1e-4) * f_r
         parts.append(np.linspace(f_r - 10 * width, f_r + 10 * width, n_ref))
     parts.append(np.array([f_min, f_max]))
     parts.append(edges.ravel())
     grid = np.unique(np.concatenate(parts))
-    return grid[(grid >= lo) & (grid <= hi)]
+    grid = grid[(grid >= lo) & (grid <= hi)]
+    # Simpson's rule: every interval gets its midpoint (odd nodes)
+    f = np.empty(2 * len(grid) - 1)
+    f[0::2], f[1::2] = grid, 0.5 * (grid[:-1] + grid[1:])
+    return f
 
 
 # ---------------------------------------------------------------------------------------------
@@ -598,12 +612,12 @@ def analyse_vertical(
         + [lat * w2[name] for name in (*LATERAL_WEIGHTINGS, "none")]
         + [ws_psd]
     )
-    cum = cumulative_integral(f, stack)
-    inside = (f >= options.f_min) & (f <= options.f_max)
-    i0, i1 = int(np.argmax(inside)), int(len(f) - 1 - np.argmax(inside[::-1]))
+    cum = cumulative_simpson(f, stack)  # at the even nodes f[::2]
+    nodes = f[::2]
+    i0, i1 = np.searchsorted(nodes, [options.f_min, options.f_max])
     totals = np.sqrt(np.clip(cum[:, i1] - cum[:, i0], 0, None))
     n_w = len(A_R_WEIGHTINGS)
-    bands = np.sqrt(np.clip(band_mean_squares(f, None, edges, cum[: 5 * n_w]), 0, None))
+    bands = np.sqrt(np.clip(band_mean_squares(nodes, None, edges, cum[: 5 * n_w]), 0, None))
     rms = {name: totals[5 * k : 5 * k + 5] for k, name in enumerate(A_R_WEIGHTINGS)}
     band_rms = {name: bands[5 * k : 5 * k + 5] for k, name in enumerate(A_R_WEIGHTINGS)}
     lat_rms = {

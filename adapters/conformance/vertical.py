@@ -101,8 +101,9 @@ def ride_agreement(vehicle: Vehicle, backend: str = "exudyn", reference: str = "
 
     b, r = get_backend(backend), get_backend(reference)
     carbody = carbody_from_options(vehicle, RideOptions())
-    diff = mode_difference(b.vertical_matrices(vehicle, carbody),
-                           r.vertical_matrices(vehicle, carbody))
+    diff = mode_difference(
+        b.vertical_matrices(vehicle, carbody), r.vertical_matrices(vehicle, carbody)
+    )
     problems = check(b, r, vehicle)
     return {
         "backend": backend,

@@ -21,7 +21,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("ride", help="vertical ride quality on a stochastic track (A_R)")
     add_vehicle_options(p)
     speed = p.add_mutually_exclusive_group()
-    speed.add_argument("--speed", type=float, default=None, help="running speed in m/s (default 40)")
+    speed.add_argument(
+        "--speed", type=float, default=None, help="running speed in m/s (default 40)"
+    )
     speed.add_argument("--speed-kmh", type=float, default=None, help="running speed in km/h")
     p.add_argument(
         "--track",
@@ -64,7 +66,9 @@ def run(args: argparse.Namespace) -> int:
     except RideInputError as exc:
         if args.speed_kmh is None:
             raise
-        raise CliError(f"--speed-kmh {args.speed_kmh:g}: {exc} (km/h values are converted to m/s)")
+        raise CliError(
+            f"--speed-kmh {args.speed_kmh:g}: {exc} (km/h values are converted to m/s)"
+        ) from exc
     if args.plot is not None and not args.plot.resolve().parent.is_dir():
         raise CliError(f"{args.plot}: the folder {args.plot.resolve().parent} does not exist")
     vehicle = vehicle_from_args(args)  # validated before any model is built

@@ -32,8 +32,9 @@ def test_change_of_variable_and_domain_keep_the_variance(name):
     s = track_spectrum(name).vertical
     om_lo, om_hi, V = 0.1, 3.0, 37.0
     var_omega = quad(s, om_lo, om_hi, epsrel=1e-12)[0]
-    var_f = quad(lambda f: to_cycles_per_m(s, f), om_lo / (2 * math.pi), om_hi / (2 * math.pi),
-                 epsrel=1e-12)[0]
+    var_f = quad(
+        lambda f: to_cycles_per_m(s, f), om_lo / (2 * math.pi), om_hi / (2 * math.pi), epsrel=1e-12
+    )[0]
     var_t = quad(lambda w: temporal_psd(s, V, w), om_lo * V, om_hi * V, epsrel=1e-12)[0]
     assert var_f == pytest.approx(var_omega, rel=1e-9)
     assert var_t == pytest.approx(var_omega, rel=1e-9)
@@ -44,8 +45,9 @@ def test_german_cross_level_is_the_rails_height_difference():
     om = np.array([0.05, 0.5, 2.0])
     # the angle PSD of the source times the span (2 b)^2
     a_v, om_c, om_r, om_s, b = 4.032e-7, 0.8246, 0.0206, 0.4380, 0.75
-    angle = (a_v / b**2) * om_c**2 * om**2 / ((om**2 + om_r**2) * (om**2 + om_c**2)
-                                             * (om**2 + om_s**2))
+    angle = (
+        (a_v / b**2) * om_c**2 * om**2 / ((om**2 + om_r**2) * (om**2 + om_c**2) * (om**2 + om_s**2))
+    )
     assert np.allclose(g.cross_level(om), 4 * b**2 * angle, rtol=1e-14)
 
 
@@ -65,14 +67,20 @@ def test_psd_table_in_cycles_per_m_reproduces_the_spectrum(tmp_path):
     f = np.geomspace(0.01, 1.0, 400)
     path = tmp_path / "fra6.csv"
     rows = ["wavenumber_cycle_per_m,vertical_m2_per_cycle_per_m,cross_level_m2_per_cycle_per_m"]
-    rows += [f"{a:.17g},{b:.17g},{c:.17g}" for a, b, c in zip(f, to_cycles_per_m(s.vertical, f),
-                                                      to_cycles_per_m(s.cross_level, f))]
+    rows += [
+        f"{a:.17g},{b:.17g},{c:.17g}"
+        for a, b, c in zip(
+            f, to_cycles_per_m(s.vertical, f), to_cycles_per_m(s.cross_level, f), strict=True
+        )
+    ]
     path.write_text("\n".join(rows) + "\n")
     t = table_spectrum(path)
-    assert band_rms(t.vertical, 0.024, 0.333) == pytest.approx(band_rms(s.vertical, 0.024, 0.333),
-                                                              rel=1e-4)
+    assert band_rms(t.vertical, 0.024, 0.333) == pytest.approx(
+        band_rms(s.vertical, 0.024, 0.333), rel=1e-4
+    )
     assert t.cross_level(np.array([2 * math.pi * 0.1]))[0] == pytest.approx(
-        s.cross_level(np.array([2 * math.pi * 0.1]))[0], rel=1e-4)
+        s.cross_level(np.array([2 * math.pi * 0.1]))[0], rel=1e-4
+    )
     assert t.vertical(np.array([100.0]))[0] == 0.0  # outside the table
 
 

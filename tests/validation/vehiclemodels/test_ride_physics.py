@@ -31,11 +31,27 @@ def test_computed_stiffness_gives_the_target_free_free_frequencies(preset):
     """Exudyn's full model with the secondary suspension removed: the car body is free-free,
     so its first flexible modes must sit at the targets (1e-9)."""
     v = load_vehicle(preset)
-    free = v.replace(**{f"secondary.{k}": 0.0 for k in
-                        ("kx", "ky", "kz", "cx", "cy", "cz", "bending_yaw_stiffness",
-                         "antiroll_bar_stiffness")})
-    options = RideOptions(bending_frequency_hz=8.0, torsion_frequency_hz=10.0,
-                          lateral_frequency_hz=12.0, structural_damping=0.0)
+    free = v.replace(
+        **{
+            f"secondary.{k}": 0.0
+            for k in (
+                "kx",
+                "ky",
+                "kz",
+                "cx",
+                "cy",
+                "cz",
+                "bending_yaw_stiffness",
+                "antiroll_bar_stiffness",
+            )
+        }
+    )
+    options = RideOptions(
+        bending_frequency_hz=8.0,
+        torsion_frequency_hz=10.0,
+        lateral_frequency_hz=12.0,
+        structural_damping=0.0,
+    )
     cb = carbody_from_options(free, options)
     m = get_backend("exudyn").vertical_matrices(free, cb)
     seg = [i for i, (b, _) in enumerate(VERTICAL_COORDINATES) if b in SEGMENTS]
@@ -44,8 +60,9 @@ def test_computed_stiffness_gives_the_target_free_free_frequencies(preset):
     for target in (8.0, 10.0, 12.0):
         assert np.min(np.abs(f[4:] - target)) / target < 1e-9
     # and the first vertical flexible mode is the 8 Hz one (z and pitch only)
-    vert = [i for i, (b, c) in enumerate(VERTICAL_COORDINATES) if b in SEGMENTS and c in
-            ("z", "pitch")]
+    vert = [
+        i for i, (b, c) in enumerate(VERTICAL_COORDINATES) if b in SEGMENTS and c in ("z", "pitch")
+    ]
     fv = _undamped_frequencies(m.M[np.ix_(vert, vert)], m.K[np.ix_(vert, vert)])
     assert fv[2] == pytest.approx(8.0, rel=1e-9)
 
@@ -65,7 +82,10 @@ def test_segment_split_keeps_the_whole_car_body_inertia():
 
 def test_stiffness_scales_with_the_square_of_the_target():
     v = load_vehicle("he_mcphee_2005")
-    a, b = flexible_carbody(v, bending_frequency_hz=8.0), flexible_carbody(v, bending_frequency_hz=16.0)
+    a, b = (
+        flexible_carbody(v, bending_frequency_hz=8.0),
+        flexible_carbody(v, bending_frequency_hz=16.0),
+    )
     assert b.k_bending / a.k_bending == pytest.approx(4.0, rel=1e-12)
 
 
@@ -107,8 +127,12 @@ def test_very_stiff_car_body_recovers_the_rigid_car_body(preset):
     """Joints at 400-500 Hz free-free: every mode of the rigid-car-body model below 30 Hz is
     found in the flexible model within 0.5 % (frequency and damping ratio)."""
     v = load_vehicle(preset)
-    options = RideOptions(bending_frequency_hz=400.0, torsion_frequency_hz=450.0,
-                          lateral_frequency_hz=500.0, structural_damping=0.0)
+    options = RideOptions(
+        bending_frequency_hz=400.0,
+        torsion_frequency_hz=450.0,
+        lateral_frequency_hz=500.0,
+        structural_damping=0.0,
+    )
     cb = carbody_from_options(v, options)
     flexible = get_backend("reference").vertical_matrices(v, cb)
     w_flex = _eig(flexible.M, flexible.K, flexible.C)
@@ -144,16 +168,24 @@ def _hand_bounce_pitch(v):
     dz_s = g.secondary_spring_height - v.bogie_frame.cog_height
     k_pitch = 4 * p.kz * b**2 + 4 * p.kx * dz_p**2 + 2 * s.kx * dz_s**2
     bogie_pitch = math.sqrt(k_pitch / ib) / TWO_PI
-    return {"carbody bounce": bounce[0], "bogie bounce": bounce[1],
-            "carbody pitch": pitch[0], "bogie bounce (anti-phase)": pitch[1],
-            "bogie pitch": bogie_pitch}
+    return {
+        "carbody bounce": bounce[0],
+        "bogie bounce": bounce[1],
+        "carbody pitch": pitch[0],
+        "bogie bounce (anti-phase)": pitch[1],
+        "bogie pitch": bogie_pitch,
+    }
 
 
 @pytest.mark.parametrize("preset", PRESETS)
 def test_bounce_and_pitch_with_wheelsets_fixed_match_a_hand_calculation(preset):
     v = load_vehicle(preset)
-    options = RideOptions(bending_frequency_hz=400.0, torsion_frequency_hz=450.0,
-                          lateral_frequency_hz=500.0, structural_damping=0.0)
+    options = RideOptions(
+        bending_frequency_hz=400.0,
+        torsion_frequency_hz=450.0,
+        lateral_frequency_hz=500.0,
+        structural_damping=0.0,
+    )
     m = get_backend("exudyn").vertical_matrices(v, carbody_from_options(v, options))
     keep = [i for i, (b, _) in enumerate(VERTICAL_COORDINATES) if b < 7]  # wheelsets fixed
     f = _undamped_frequencies(m.M[np.ix_(keep, keep)], m.K[np.ix_(keep, keep)])
