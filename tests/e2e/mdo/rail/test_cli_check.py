@@ -27,6 +27,8 @@ def test_check_reports_both_cross_checks(tmp_path):
     assert result["inertia"]["mass_matrix_max_relative_difference"] < 1e-12
     assert result["inertia"]["total_mass_kg"] == 44482.0
     assert result["backends"]["max_relative_difference"] < 1e-8
+    assert result["ride_backends"]["passed"], result["ride_backends"]["problems"]
+    assert result["ride_backends"]["max_relative_mode_difference"] < 1e-8
 
 
 def test_inertia_text_report(tmp_path):
