@@ -12,6 +12,7 @@ coupling of the model to the rail points' heights.
 
 from __future__ import annotations
 
+import exudyn as exu
 import numpy as np
 from railmdo.adapters.exudyn_backend import ExudynModel, build_model
 from railmdo.vehiclemodels.carbody import N_SEGMENTS, SEGMENT_COORDINATES, FlexibleCarbody
@@ -68,3 +69,80 @@ def vertical_matrices(vehicle: Vehicle, carbody: FlexibleCarbody, name: str) -> 
         carbody=carbody,
         backend=name,
     )
+
+
+def simulate_vertical(
+    vehicle: Vehicle,
+    carbody: FlexibleCarbody,
+    rail_heights,
+    duration: float,
+    step: float = 1e-3,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Time integration of the ride model in Exudyn (generalized-alpha, fixed step in s).
+
+    ``rail_heights(t)`` returns the eight rail heights (m) under the wheels at time t (s),
+    wheelset-major, left then right: they drive the rail points through constraints, and the
+    coordinates outside the 36 of the ride model are held at zero by constraints, as the
+    linear model holds them. Returns ``(t, accelerations)``: times (n,) and the second time
+    derivatives (n, 36) of the ride coordinates.
+    """
+    model = build_vertical_model(vehicle, carbody)
+    mbs = model.mbs
+    ground = mbs.AddNode({"nodeType": "PointGround", "referenceCoordinates": [0.0, 0.0, 0.0]})
+    ground_marker = mbs.AddMarker(
+        {"markerType": "NodeCoordinate", "nodeNumber": ground, "coordinate": 0}
+    )
+    kept = set(VERTICAL_COORDINATES)
+    callbacks = []  # kept alive while the system lives
+    for body, node in enumerate(model.nodes):
+        rail = body >= 11
+        for name, c in RIGID_INDEX.items():
+            if (body, name) in kept or (rail and name != "z"):
+                continue  # free ride coordinate; a rail point's other coordinates feel no force
+            item = {
+                "objectType": "ConnectorCoordinate",
+                "markerNumbers": [
+                    ground_marker,
+                    mbs.AddMarker(
+                        {"markerType": "NodeCoordinate", "nodeNumber": node, "coordinate": c}
+                    ),
+                ],
+            }
+            if rail:
+                k = body - 11
+
+                def offset(mbs, t, item_number, l_offset, k=k):
+                    return float(rail_heights(t)[k])
+
+                callbacks.append(offset)
+                item["offsetUserFunction"] = offset
+            mbs.AddObject(item)
+    sensors = [
+        mbs.AddSensor(
+            {
+                "sensorType": "Node",
+                "nodeNumber": node,
+                "outputVariableType": exu.OutputVariableType.Coordinates_tt,
+                "storeInternal": True,
+                "writeToFile": False,
+            }
+        )
+        for node in model.nodes[:11]
+    ]
+    mbs.Assemble()
+    settings = exu.SimulationSettings()
+    settings.timeIntegration.endTime = duration
+    settings.timeIntegration.numberOfSteps = int(round(duration / step))
+    settings.timeIntegration.verboseMode = 0
+    settings.timeIntegration.generalizedAlpha.spectralRadius = 0.9
+    settings.solutionSettings.writeSolutionToFile = False
+    settings.solutionSettings.sensorsWritePeriod = step
+    settings.displayStatistics = False
+    settings.displayComputationTime = False
+    exu.SolveDynamic(mbs, settings, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    data = [mbs.GetSensorStoredData(s) for s in sensors]
+    t = data[0][:, 0]
+    acc = np.zeros((len(t), len(VERTICAL_COORDINATES)))
+    for j, (body, name) in enumerate(VERTICAL_COORDINATES):
+        acc[:, j] = data[body][:, 1 + RIGID_INDEX[name]]
+    return t, acc
