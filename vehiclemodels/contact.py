@@ -163,6 +163,19 @@ def static_wheel_loads(vehicle: Vehicle) -> np.ndarray:
     return np.full((4, 2), per_axle / 2)
 
 
+def static_hertz_contact(vehicle: Vehicle) -> HertzContact:
+    """Hertz ellipse of one wheel at the static wheel load (E = 2 G (1 + nu))."""
+    wr = vehicle.wheel_rail
+    return hertz_contact(
+        float(static_wheel_loads(vehicle)[0, 0]),
+        vehicle.wheelset.wheel_radius,
+        wr.wheel_transverse_radius,
+        wr.rail_crown_radius,
+        2 * wr.shear_modulus * (1 + wr.poisson),
+        wr.poisson,
+    )
+
+
 def creep_coefficients(vehicle: Vehicle) -> CreepCoefficients:
     """Kalker coefficients of one wheel at the static wheel load (or as given explicitly)."""
     wr = vehicle.wheel_rail
@@ -174,15 +187,7 @@ def creep_coefficients(vehicle: Vehicle) -> CreepCoefficients:
             f"wheel_rail.poisson: the shipped Kalker table holds for 0.25 only (got "
             f"{wr.poisson:g}); give f11, f22, f23 explicitly for another Poisson ratio"
         )
-    young = 2 * wr.shear_modulus * (1 + wr.poisson)
-    contact = hertz_contact(
-        load,
-        vehicle.wheelset.wheel_radius,
-        wr.wheel_transverse_radius,
-        wr.rail_crown_radius,
-        young,
-        wr.poisson,
-    )
+    contact = static_hertz_contact(vehicle)
     c11, c22, c23, c33 = kalker_coefficients(contact.a, contact.b)
     ab = contact.a * contact.b
     G = wr.shear_modulus

@@ -44,7 +44,6 @@ from railmdo.vehiclemodels.irregularity import TrackError, TrackSpectrum, track_
 from railmdo.vehiclemodels.layout import wheelset_x
 from railmdo.vehiclemodels.port import Backend, Capability, VerticalMatrices, require
 from railmdo.vehiclemodels.ride_layout import (
-    BODY_NAMES,
     SECTION_LABELS,
     VERTICAL_COORDINATES,
     WORKING_SPACE_LABELS,
@@ -687,7 +686,6 @@ def ride_quality(
 
 
 __all__ = [
-    "BODY_NAMES",
     "ModalModel",
     "RideAnalysisError",
     "RideInputError",

@@ -18,9 +18,16 @@ from __future__ import annotations
 
 import numpy as np
 from railmdo.vehiclemodels.carbody import N_SEGMENTS, FlexibleCarbody
-from railmdo.vehiclemodels.contact import hertz_contact, hertz_normal_stiffness, static_wheel_loads
-from railmdo.vehiclemodels.layout import RIGID_INDEX, Body, Element, Layout, wheelset_x
-from railmdo.vehiclemodels.vehicle import RigidBody, SpringDamper, Vehicle
+from railmdo.vehiclemodels.contact import hertz_normal_stiffness, static_hertz_contact
+from railmdo.vehiclemodels.layout import (
+    RIGID_INDEX,
+    Body,
+    Element,
+    Layout,
+    build_layout,
+    wheelset_x,
+)
+from railmdo.vehiclemodels.vehicle import RigidBody, Vehicle
 
 SEGMENTS = tuple(range(N_SEGMENTS))
 BOGIES = (5, 6)
@@ -52,108 +59,57 @@ def vertical_labels() -> tuple[str, ...]:
     return tuple(f"{BODY_NAMES[b]}.{c}" for b, c in VERTICAL_COORDINATES)
 
 
-def global_indices(coordinates, bodies: int = len(BODY_NAMES)) -> np.ndarray:
-    """Indices of (body, coordinate) pairs among the 6 x bodies rigid-body coordinates."""
+def global_indices(coordinates) -> np.ndarray:
+    """Indices of (body, coordinate) pairs among the bodies' 6 rigid-body coordinates each."""
     return np.array([6 * b + RIGID_INDEX[c] for b, c in coordinates])
 
 
 def contact_stiffness(vehicle: Vehicle) -> float:
     """Hertz normal stiffness of one wheel at the static wheel load (N/m)."""
     wr = vehicle.wheel_rail
-    load = float(static_wheel_loads(vehicle)[0, 0])
     young = 2 * wr.shear_modulus * (1 + wr.poisson)
-    contact = hertz_contact(
-        load,
-        vehicle.wheelset.wheel_radius,
-        wr.wheel_transverse_radius,
-        wr.rail_crown_radius,
-        young,
-        wr.poisson,
-    )
-    return hertz_normal_stiffness(contact, young, wr.poisson)
+    return hertz_normal_stiffness(static_hertz_contact(vehicle), young, wr.poisson)
 
 
 def vertical_layout(vehicle: Vehicle, carbody: FlexibleCarbody) -> Layout:
     """The bodies and linear elements of the ride model (see the module docstring).
 
-    The secondary suspensions attach to the car body segment over each bogie pivot, at the
-    pivot's position along the car body; the anti-roll bar and secondary yaw springs likewise.
+    The suspension elements are those of the rigid-body layout
+    (:func:`railmdo.vehiclemodels.layout.build_layout`), re-attached: an element on the car
+    body goes to the segment over its position (the secondary springs, anti-roll bars and yaw
+    springs: the segment over each bogie pivot, at the pivot's position along the car body).
     """
-    g, p, s = vehicle.geometry, vehicle.primary, vehicle.secondary
-    L = g.bogie_pivot_semi_spacing
-    zero = np.zeros(3)
+    rigid = build_layout(vehicle)
     bodies = [
         Body(f"carbody{i + 1}", carbody.segment, np.array([x, 0.0, carbody.height]))
         for i, x in enumerate(carbody.segment_x)
     ]
-    for i, x in enumerate((L, -L)):
-        bodies.append(
-            Body(
-                f"bogie{i + 1}",
-                vehicle.bogie_frame,
-                np.array([x, 0.0, vehicle.bogie_frame.cog_height]),
-            )
-        )
+    bodies += [
+        Body(b.name, b.inertia, b.position) for b in rigid.bodies[1:]
+    ]  # bogies 5-6, wheelsets 7-10
     xw = wheelset_x(vehicle)
-    r0, a = vehicle.wheelset.wheel_radius, vehicle.wheelset.contact_semi_distance
-    for i, x in enumerate(xw):
-        bodies.append(Body(f"wheelset{i + 1}", vehicle.wheelset, np.array([x, 0.0, r0])))
+    a = vehicle.wheelset.contact_semi_distance
     for w, x in enumerate(xw):
         for side, y in (("left", a), ("right", -a)):
             bodies.append(Body(f"rail{w + 1}.{side}", _RAIL_POINT, np.array([x, y, 0.0])))
 
-    elements: list[Element] = []
+    def body(index: int, point: np.ndarray) -> int:
+        return carbody.segment_of(float(point[0])) if index == 0 else index + N_SEGMENTS - 1
 
-    def pair(name, body_a, body_b, x, semi, z, sd: SpringDamper) -> None:
-        for side, y in (("left", semi), ("right", -semi)):
-            elements.append(
-                Element(
-                    f"{name}.{side}",
-                    body_a,
-                    body_b,
-                    np.array([x, y, z]),
-                    sd.stiffness,
-                    sd.damping,
-                    zero,
-                    zero,
-                )
-            )
-
-    for w, x in enumerate(xw):
-        pair(
-            f"primary.wheelset{w + 1}",
-            BOGIES[w // 2],
-            WHEELSETS[w],
-            x,
-            g.primary_lateral_semi_spacing,
-            g.primary_spring_height,
-            p,
+    elements = [
+        Element(
+            e.name,
+            body(e.body_a, e.point),
+            body(e.body_b, e.point),
+            e.point,
+            e.k,
+            e.c,
+            e.k_rot,
+            e.c_rot,
         )
-    for i, bogie in enumerate(BOGIES):
-        x = L if i == 0 else -L
-        seg = carbody.segment_of(x)
-        pair(
-            f"secondary.bogie{i + 1}",
-            seg,
-            bogie,
-            x,
-            g.secondary_lateral_semi_spacing,
-            g.secondary_spring_height,
-            s,
-        )
-        k_rot = np.array([s.antiroll_bar_stiffness, 0.0, 2 * s.bending_yaw_stiffness])
-        elements.append(
-            Element(
-                f"secondary.bogie{i + 1}.rotational",
-                seg,
-                bogie,
-                np.array([x, 0.0, g.secondary_spring_height]),
-                zero,
-                zero,
-                k_rot,
-                zero,
-            )
-        )
+        for e in rigid.elements
+    ]
+    zero = np.zeros(3)
     k_joint = np.array([0.0, carbody.k_shear_lateral, carbody.k_shear_vertical])
     k_joint_rot = np.array([carbody.k_torsion, carbody.k_bending, 0.0])
     for j, x in enumerate(carbody.joint_x):
