@@ -94,6 +94,13 @@ def simulate_vertical(
     )
     kept = set(VERTICAL_COORDINATES)
     callbacks = []  # kept alive while the system lives
+    last = [None, None]  # the eight heights of the latest time: one evaluation per time
+
+    def heights(t: float) -> np.ndarray:
+        if last[0] != t:
+            last[0], last[1] = t, np.asarray(rail_heights(t), float)
+        return last[1]
+
     for body, node in enumerate(model.nodes):
         rail = body >= 11
         for name, c in RIGID_INDEX.items():
@@ -112,7 +119,7 @@ def simulate_vertical(
                 k = body - 11
 
                 def offset(mbs, t, item_number, l_offset, k=k):
-                    return float(rail_heights(t)[k])
+                    return float(heights(t)[k])
 
                 callbacks.append(offset)
                 item["offsetUserFunction"] = offset
@@ -135,10 +142,10 @@ def simulate_vertical(
     settings.timeIntegration.numberOfSteps = int(round(duration / step))
     settings.timeIntegration.verboseMode = 0
     settings.timeIntegration.generalizedAlpha.spectralRadius = 0.9
-    settings.solutionSettings.writeSolutionToFile = False
-    settings.solutionSettings.sensorsWritePeriod = step
-    settings.displayStatistics = False
-    settings.displayComputationTime = False
+    settings.solution.file.write = False
+    settings.solution.sensors.writePeriod = step
+    settings.show.statistics = False
+    settings.show.computationTime = False
     exu.SolveDynamic(mbs, settings, solverType=exu.DynamicSolverType.GeneralizedAlpha)
     data = [mbs.GetSensorStoredData(s) for s in sensors]
     t = data[0][:, 0]

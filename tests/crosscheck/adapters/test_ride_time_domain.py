@@ -4,11 +4,13 @@ predicts (5 %)."""
 
 import numpy as np
 import pytest
+from railmdo.adapters import get_backend
 from railmdo.adapters.exudyn_vertical import simulate_vertical
 from railmdo.vehiclemodels.comfort import third_octave_bands
 from railmdo.vehiclemodels.irregularity import realization
 from railmdo.vehiclemodels.layout import wheelset_x
 from railmdo.vehiclemodels.ride import RideOptions, carbody_from_options, ride_quality
+from railmdo.vehiclemodels.ride_layout import vertical_labels
 from railmdo.vehiclemodels.vehicle import load_vehicle
 
 
@@ -35,8 +37,6 @@ def test_time_domain_band_rms_matches_the_frequency_domain():
     t, acc = simulate_vertical(v, cb, rails, settle + window, step)
     keep = t > settle + 0.5 * step
     z = [f"carbody{i + 1}.z" for i in range(5)]
-    from railmdo.vehiclemodels.ride_layout import vertical_labels
-
     cols = [vertical_labels().index(c) for c in z]
     a = acc[keep][:, cols]
     n = a.shape[0]
@@ -47,7 +47,10 @@ def test_time_domain_band_rms_matches_the_frequency_domain():
     td = np.sqrt(
         np.array([power[(freq >= lo) & (freq < hi)].sum(axis=0) for lo, hi in edges])
     ).T  # (5, bands)
-    fd = ride_quality(v, __import__("railmdo").get_backend("exudyn"), options)
+    fd = ride_quality(v, get_backend("exudyn"), options)
     j = [int(np.argmin(np.abs(fd.band_centres_hz - c))) for c in centres]
     predicted = fd.band_rms["none"][:, j]
-    assert np.all(np.abs(td / predicted - 1) < 0.05), td / predicted
+    ratio = td / predicted
+    print("time-domain / frequency-domain band RMS, sections x bands", centres.round(2))
+    print(np.array2string(ratio, precision=4))
+    assert np.all(np.abs(ratio - 1) < 0.05), ratio
