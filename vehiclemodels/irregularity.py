@@ -201,6 +201,7 @@ def _loglog(omega: np.ndarray, s: np.ndarray) -> Psd:
         out = np.exp(np.interp(np.log(np.where(inside, om, omega[0])), lo, hi))
         return np.where(inside & (np.interp(om, omega, s) > 0), out, 0.0)
 
+    psd.nodes = omega  # where the interpolant has kinks: quadrature splits there
     return psd
 
 
@@ -229,14 +230,18 @@ def temporal_psd(psd: Psd, speed: float, omega: np.ndarray) -> np.ndarray:
 
 
 def band_rms(psd: Psd, f_low: float, f_high: float) -> float:
-    """RMS (m) of a spatial PSD over spatial frequencies ``f_low``-``f_high`` in cycles/m."""
-    variance, _ = quad(
-        lambda om: float(psd(np.array(om))),
-        2 * np.pi * f_low,
-        2 * np.pi * f_high,
-        limit=200,
-        epsabs=0.0,
-        epsrel=1e-12,
+    """RMS (m) of a spatial PSD over spatial frequencies ``f_low``-``f_high`` in cycles/m.
+
+    Adaptive quadrature on 32 log-spaced pieces, also split at a tabulated PSD's nodes (where
+    its interpolant has kinks)."""
+    lo, hi = 2 * np.pi * f_low, 2 * np.pi * f_high
+    nodes = np.asarray(getattr(psd, "nodes", ()), float)
+    edges = np.unique(
+        np.concatenate([np.geomspace(lo, hi, 33), nodes[(nodes > lo) & (nodes < hi)]])
+    )
+    variance = sum(
+        quad(lambda om: float(psd(np.array(om))), lo, hi, limit=200, epsabs=0.0, epsrel=1e-9)[0]
+        for lo, hi in zip(edges[:-1], edges[1:], strict=True)
     )
     return math.sqrt(variance)
 
