@@ -109,6 +109,33 @@ def segment_split(vehicle: Vehicle, length: float | None = None) -> tuple[RigidB
     return segment, x
 
 
+def joint_deflections(x: np.ndarray) -> dict[str, np.ndarray]:
+    """Maps (joints x 20) from the segments' coordinates to each joint's deflections.
+
+    Coordinates segment-major in the order of :data:`SEGMENT_COORDINATES`. A joint at x_j links
+    segments i and i+1: ``shear_vertical`` is the relative vertical displacement of the joint
+    point, ``z - pitch (x_j - x_seg)`` on each side (a pitch rotation lifts points behind the
+    centre); ``bending``, ``torsion`` and ``shear_lateral`` the relative pitch, roll and lateral
+    displacement (the joint is at the segments' CoG height, so roll does not move it
+    laterally).
+    """
+    n = len(x)
+    y, z, roll, pitch = (SEGMENT_COORDINATES.index(c) for c in ("y", "z", "roll", "pitch"))
+    j = np.arange(n - 1)
+    xj = 0.5 * (x[:-1] + x[1:])
+    a, b = 4 * j, 4 * (j + 1)
+    maps = {}
+    g = np.zeros((n - 1, 4 * n))
+    g[j, b + z], g[j, b + pitch] = 1.0, -(xj - x[1:])
+    g[j, a + z], g[j, a + pitch] = -1.0, xj - x[:-1]
+    maps["shear_vertical"] = g
+    for name, c in (("bending", pitch), ("torsion", roll), ("shear_lateral", y)):
+        h = np.zeros((n - 1, 4 * n))
+        h[j, b + c], h[j, a + c] = 1.0, -1.0
+        maps[name] = h
+    return maps
+
+
 def chain_matrices(
     segment: RigidBody,
     x: np.ndarray,
@@ -117,32 +144,18 @@ def chain_matrices(
     k_shear_vertical: float,
     k_shear_lateral: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Mass and stiffness (20 x 20) of the free-free segment chain, coordinates segment-major
-    in the order of :data:`SEGMENT_COORDINATES`.
-
-    A joint at x_j links segments i and i+1: vertical shear acts on the relative vertical
-    displacement of the joint point, ``z - pitch (x_j - x_seg)`` on each side (a pitch
-    rotation lifts points behind the centre), bending on the relative pitch, torsion on the
-    relative roll and lateral shear on the relative lateral displacement (the joint is at the
-    segments' CoG height, so roll does not move it laterally).
-    """
+    """Mass and stiffness (20 x 20) of the free-free segment chain (see
+    :func:`joint_deflections` for the coordinates and the joints)."""
     n = len(x)
     M = np.diag(np.tile([segment.mass, segment.mass, segment.Ixx, segment.Iyy], n))
-    K = np.zeros((4 * n, 4 * n))
-    y, z, roll, pitch = (SEGMENT_COORDINATES.index(c) for c in ("y", "z", "roll", "pitch"))
-    for i in range(n - 1):
-        xj = 0.5 * (x[i] + x[i + 1])
-        a, b = 4 * i, 4 * (i + 1)
-        rows = []
-        g = np.zeros(4 * n)  # relative vertical displacement of the joint point
-        g[b + z], g[b + pitch], g[a + z], g[a + pitch] = 1.0, -(xj - x[i + 1]), -1.0, xj - x[i]
-        rows.append((k_shear_vertical, g))
-        for k, c in ((k_bending, pitch), (k_torsion, roll), (k_shear_lateral, y)):
-            h = np.zeros(4 * n)
-            h[b + c], h[a + c] = 1.0, -1.0
-            rows.append((k, h))
-        for k, v in rows:
-            K += k * np.outer(v, v)
+    maps = joint_deflections(x)
+    stiffness = {
+        "bending": k_bending,
+        "torsion": k_torsion,
+        "shear_vertical": k_shear_vertical,
+        "shear_lateral": k_shear_lateral,
+    }
+    K = sum(k * (maps[name].T @ maps[name]) for name, k in stiffness.items())
     return M, K
 
 
@@ -176,10 +189,11 @@ def flexible_carbody(
         c: [4 * i + SEGMENT_COORDINATES.index(c) for i in range(n)] for c in SEGMENT_COORDINATES
     }
     # the chain is linear in each stiffness: unit matrices once, then scaled
-    M, K_v = chain_matrices(segment, x, 1.0, 0.0, shear_ratio / ls**2, 0.0)
-    _, K_t = chain_matrices(segment, x, 0.0, 1.0, 0.0, 0.0)
-    _, K_l = chain_matrices(segment, x, 0.0, 0.0, 0.0, 1.0)
-    m = np.diag(M)
+    maps = joint_deflections(x)
+    unit = {name: g.T @ g for name, g in maps.items()}
+    K_v = unit["bending"] + (shear_ratio / ls**2) * unit["shear_vertical"]
+    K_t, K_l = unit["torsion"], unit["shear_lateral"]
+    m = np.tile([segment.mass, segment.mass, segment.Ixx, segment.Iyy], n)
     two_pi = 2 * math.pi
     k_b = (two_pi * bending_frequency_hz) ** 2 / _first_flexible(
         m, K_v, coords["z"] + coords["pitch"], 2

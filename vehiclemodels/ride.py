@@ -211,7 +211,7 @@ class ModalModel:
         e = np.exp(-1j * np.outer(self.delays, omega))  # (4, N)
         n_modes = len(self.eigenvalues)
         q = (self.inputs.reshape(n_modes * 2, 4) @ e).reshape(n_modes, 2, len(omega))
-        q /= (1j * omega[None, :] - self.eigenvalues[:, None])[:, None, :]
+        q *= (1.0 / (1j * omega[None, :] - self.eigenvalues[:, None]))[:, None, :]
         y = self.outputs @ q.reshape(n_modes, -1)  # (n_out, 2 N)
         return y.reshape(-1, 2, len(omega))
 
@@ -283,9 +283,8 @@ def frequency_grid(
     zeta = -eigenvalues.real / np.abs(eigenvalues)
     light = (eigenvalues.imag > 0) & (zeta < 0.05) & (freq > lo) & (freq < hi)
     n_ref = int(math.ceil(POINTS_PER_MODE * density))
-    for f_r, z in zip(freq[light], zeta[light], strict=True):
-        width = max(z, 1e-4) * f_r
-        parts.append(np.linspace(f_r - 10 * width, f_r + 10 * width, n_ref))
+    width = np.maximum(zeta[light], 1e-4) * freq[light]
+    parts.append((freq[light][:, None] + np.outer(width, np.linspace(-10, 10, n_ref))).ravel())
     parts.append(np.array([f_min, f_max]))
     parts.append(edges.ravel())
     grid = np.unique(np.concatenate(parts))

@@ -145,7 +145,7 @@ def vertical_layout(vehicle: Vehicle, carbody: FlexibleCarbody) -> Layout:
 
 def segment_indices() -> np.ndarray:
     """Positions of the car body segments' coordinates in the 36 (segment-major, y z roll
-    pitch: the order of :func:`railmdo.vehiclemodels.carbody.chain_matrices`)."""
+    pitch: the order of :func:`railmdo.vehiclemodels.carbody.joint_deflections`)."""
     return np.arange(4 * N_SEGMENTS)
 
 
