@@ -97,12 +97,16 @@ class ExudynModel:
 
 
 def build_model(
-    layout: Layout, with_contacts: bool = True, configuration: np.ndarray | None = None
+    layout: Layout,
+    with_contacts: bool = True,
+    configuration: np.ndarray | None = None,
+    assemble: bool = True,
 ) -> ExudynModel:
     """Build and assemble the Exudyn system of a layout.
 
     ``configuration`` (7 x 6: displacements in m, Tait-Bryan angles in rad) sets the initial
-    coordinates of the nodes, about which a linearization is taken.
+    coordinates of the nodes, about which a linearization is taken. ``assemble=False`` leaves
+    ``Assemble()`` to a caller that adds items of its own (assembling twice costs a build).
     """
     # Items are given as plain dictionaries (the itemInterface classes' own field names):
     # the same system, built in half the time, which matters once per design.
@@ -170,7 +174,8 @@ def build_model(
                     "springForceTorqueUserFunction": uf,
                 }
             )
-    mbs.Assemble()
+    if assemble:
+        mbs.Assemble()
     return model
 
 

@@ -31,7 +31,7 @@ from railmdo.vehiclemodels.vehicle import Vehicle
 
 def build_vertical_model(vehicle: Vehicle, carbody: FlexibleCarbody) -> ExudynModel:
     """The assembled Exudyn system of the ride model (including the rail points)."""
-    model = build_model(vertical_layout(vehicle, carbody), with_contacts=False)
+    model = build_model(vertical_layout(vehicle, carbody), with_contacts=False, assemble=False)
     mbs = model.mbs
     # structural damping: the 20 x 20 matrix spread onto the segments' 6 node coordinates each
     n = 6 * N_SEGMENTS
