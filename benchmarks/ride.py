@@ -5,7 +5,9 @@ One evaluation = car body joints from the target frequencies, model build and li
 track PSDs, weightings, band RMS and A_R (``ride_quality``). The floor is one
 ``numpy.linalg.eig`` of the model's own 72 x 72 state matrix, which any modal or eigen-based
 route needs. All cases run interleaved, round-robin, in one process on one core; the figures
-are medians and the ratios are of medians. Run: ``python benchmarks/ride.py [rounds]``.
+are medians and the ratios are of medians; the minima (and their ratios) are printed beside
+them, the figure least disturbed by other processes on a shared machine.
+Run: ``python benchmarks/ride.py [rounds]``.
 """
 
 from __future__ import annotations
@@ -55,15 +57,20 @@ def main(rounds: int = 100) -> None:
             fn()
             times[key].append(time.perf_counter() - t)
     med = {k: 1e3 * statistics.median(v) for k, v in times.items()}
+    best = {k: 1e3 * min(v) for k, v in times.items()}  # least disturbed by other processes
     floor = med["floor: one 72x72 eig"]
+    floor_best = best["floor: one 72x72 eig"]
     result = ride_quality(vehicle, backends["exudyn"], options)
     print(
         f"he_mcphee_2005, {options.speed:g} m/s, {options.track}, {len(result.frequencies_hz)} "
         f"frequencies; medians of {rounds} interleaved rounds, one core\n"
     )
-    print(f"{'case':<30} {'median':>10} {'/ eig':>8}")
+    print(f"{'case':<30} {'median':>10} {'/ eig':>8} {'min':>10} {'/ eig':>8}")
     for key, value in med.items():
-        print(f"{key:<30} {value:>7.3f} ms {value / floor:>8.1f}")
+        print(
+            f"{key:<30} {value:>7.3f} ms {value / floor:>8.1f} {best[key]:>7.3f} ms "
+            f"{best[key] / floor_best:>8.1f}"
+        )
     t = med["exudyn: total"]
     print(f"\nA_R = {result.ride_index:.6f}")
     print(f"target <= 15 ms per design with exudyn: {'met' if t <= 15 else 'NOT met'} ({t:.2f} ms)")

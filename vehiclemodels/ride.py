@@ -9,7 +9,7 @@ problem, then for every frequency of the grid at once (no Python loop over frequ
 ``sum_p |Y_p|^2 S_p`` over the two uncorrelated track processes p (vertical profile,
 cross-level). The grid is geometric (12 intervals per 1/3 octave), its spacing capped to
 resolve the delays' ripple (4 intervals per 1 / delay span), refined around every lightly
-damped mode (15 breakpoints within +-10 zeta f) and contains every band edge; each interval
+damped mode (9 breakpoints within +-6 zeta f) and contains every band edge; each interval
 gets its midpoint and the integrals use Simpson's rule, so every RMS output converges to
 better than 0.1 % (tested against a grid four times as dense; measured 0.04 %).
 
@@ -251,12 +251,13 @@ def modal_model(
 
 
 #: Frequency grid: intervals per 1/3 octave, intervals per period of the wheelsets' delay
-#: ripple (1 / delay span), breakpoints over +-10 zeta f around each lightly damped mode.
+#: ripple (1 / delay span), breakpoints over +-6 zeta f around each lightly damped mode.
 #: Measured (tests/unit/vehiclemodels/test_ride.py): every RMS within 0.04 % of a grid 8 times
 #: as dense on both presets at 10-140 m/s.
 INTERVALS_PER_THIRD_OCTAVE = 12
 INTERVALS_PER_DELAY_PERIOD = 4
-POINTS_PER_MODE = 15
+POINTS_PER_MODE = 9
+MODE_HALF_WIDTH = 6.0  # in units of zeta f
 
 
 def frequency_grid(
@@ -284,7 +285,12 @@ def frequency_grid(
     light = (eigenvalues.imag > 0) & (zeta < 0.05) & (freq > lo) & (freq < hi)
     n_ref = int(math.ceil(POINTS_PER_MODE * density))
     width = np.maximum(zeta[light], 1e-4) * freq[light]
-    parts.append((freq[light][:, None] + np.outer(width, np.linspace(-10, 10, n_ref))).ravel())
+    parts.append(
+        (
+            freq[light][:, None]
+            + np.outer(width, np.linspace(-MODE_HALF_WIDTH, MODE_HALF_WIDTH, n_ref))
+        ).ravel()
+    )
     parts.append(np.array([f_min, f_max]))
     parts.append(edges.ravel())
     grid = np.unique(np.concatenate(parts))
