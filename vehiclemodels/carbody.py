@@ -6,7 +6,7 @@ Split of the car body (its mass and inertias stay exact):
   uniform slender beam with the car body's pitch inertia, ``sqrt(12 Iyy / m)``: 27.2 m for
   the presets) cut into five segments of length ``l_s = length / 5`` centred at
   ``x = 0, +-l_s, +-2 l_s`` at the car body's CoG height.
-- Each segment has m / 5, Ixx / 5 (and Izz / 5, products / 5), and the pitch inertia
+- Each segment has m / 5, Ixx / 5 (and the products of inertia / 5), and the pitch inertia
   ``(Iyy - 2 m l_s^2) / 5`` about its own centre, so that with the parallel-axis terms the
   five add up to the car body's Iyy exactly (for the default length that is the uniform
   segment's ``(m/5) l_s^2 / 12``). Lumping the pitch inertia into the segments' own
@@ -102,9 +102,11 @@ def segment_split(vehicle: Vehicle, length: float | None = None) -> tuple[RigidB
         Iyy=iyy,
         Izz=izz,  # yaw is not a ride coordinate: kept positive, unused
         cog_height=cb.cog_height,
-        Ixy=0.0,
-        Ixz=0.0,
-        Iyz=0.0,
+        # products: the segments share the car body's CoG height and centreline, so the
+        # parallel-axis terms vanish and fifths add up exactly
+        Ixy=cb.Ixy / N_SEGMENTS,
+        Ixz=cb.Ixz / N_SEGMENTS,
+        Iyz=cb.Iyz / N_SEGMENTS,
     )
     return segment, x
 

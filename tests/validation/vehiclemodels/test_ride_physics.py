@@ -68,10 +68,15 @@ def test_computed_stiffness_gives_the_target_free_free_frequencies(preset):
 
 
 def test_segment_split_keeps_the_whole_car_body_inertia():
-    v = load_vehicle("manchester")
+    v = load_vehicle("manchester").replace(**{"carbody.Ixy": 3e3, "carbody.Ixz": 2e4})
     cb = flexible_carbody(v)
     M, _ = chain_matrices(cb.segment, cb.segment_x, 0, 0, 0, 0)
+    assert np.trace(M) == pytest.approx(
+        2 * v.carbody.mass + 5 * (cb.segment.Ixx + cb.segment.Iyy), rel=1e-14
+    )
     m = cb.segment.mass
+    for product in ("Ixy", "Ixz", "Iyz"):  # same CoG height and centreline: no lever terms
+        assert 5 * getattr(cb.segment, product) == pytest.approx(getattr(v.carbody, product))
     assert 5 * m == pytest.approx(v.carbody.mass, rel=1e-14)
     assert 5 * cb.segment.Ixx == pytest.approx(v.carbody.Ixx, rel=1e-14)
     pitch = 5 * cb.segment.Iyy + m * float(np.sum(cb.segment_x**2))
