@@ -39,6 +39,9 @@ _EXPORTS = {
     "critical_speed": "railmdo.vehiclemodels.stability",
     "StabilityOptions": "railmdo.vehiclemodels.stability",
     "StabilityResult": "railmdo.vehiclemodels.stability",
+    "ride_quality": "railmdo.vehiclemodels.ride",
+    "RideOptions": "railmdo.vehiclemodels.ride",
+    "RideResult": "railmdo.vehiclemodels.ride",
     # studies
     "Study": "railmdo.mdo.study",
     "StudyResult": "railmdo.mdo.results",
