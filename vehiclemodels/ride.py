@@ -362,19 +362,19 @@ def mode_names(vectors: np.ndarray, M: np.ndarray, segment_x: np.ndarray) -> lis
         flexible = max(total - part.sum(), 0.0)
         if key == "carbody vertical":
             if flexible > max(part[1], part[3]):
-                names.append("carbody vertical bending")
+                names.append("car body vertical bending")
             else:
-                names.append("carbody bounce" if part[1] >= part[3] else "carbody pitch")
+                names.append("car body bounce" if part[1] >= part[3] else "car body pitch")
         else:
             if flexible > part[0] + part[2]:
                 diag = np.diag(m_seg)
                 roll_e = float(np.sum(diag[2::4] * np.abs(v[2::4]) ** 2))
                 lat_e = float(np.sum(diag[0::4] * np.abs(v[0::4]) ** 2))
-                names.append("carbody torsion" if roll_e > lat_e else "carbody lateral bending")
+                names.append("car body torsion" if roll_e > lat_e else "car body lateral bending")
             else:
                 y, roll = coef[0], coef[2]
                 upper = np.real(y / roll) > 0 if abs(roll) > 0 else False
-                names.append("carbody upper sway" if upper else "carbody lower sway")
+                names.append("car body upper sway" if upper else "car body lower sway")
     return names
 
 

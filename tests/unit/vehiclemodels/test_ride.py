@@ -153,7 +153,12 @@ def test_result_exports(vehicle, reference, tmp_path):
     assert path.stat().st_size > 10_000
     pickle.loads(pickle.dumps(r))
     names = {m["name"] for m in r.modes}
-    assert {"carbody bounce", "carbody pitch", "carbody vertical bending", "bogie bounce"} <= names
+    assert {
+        "car body bounce",
+        "car body pitch",
+        "car body vertical bending",
+        "bogie bounce",
+    } <= names
 
 
 def test_working_space_excess_enters_a_r(vehicle, reference):
