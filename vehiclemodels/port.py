@@ -68,21 +68,6 @@ class LateralMatrices:
 
 
 @dataclass(frozen=True)
-class MassMatrix:
-    """A mass matrix with its coordinate labels.
-
-    For ``model="rigid"``: 6 coordinates per body, ``[x, y, z, rx, ry, rz]`` with global
-    translations of the centre of gravity (m) and Tait-Bryan (xyz) angles (rad), evaluated at
-    ``configuration`` (the same layout, one 6-vector per body).
-    """
-
-    coordinates: tuple[str, ...]
-    M: np.ndarray
-    configuration: np.ndarray
-    backend: str = ""
-
-
-@dataclass(frozen=True)
 class VerticalMatrices:
     """Linear vertical ride model ``M q'' + C q' + K q = B r(t)`` (36 coordinates).
 
@@ -95,6 +80,11 @@ class VerticalMatrices:
     (segments, joint stiffnesses, damping). Backends declaring ``VERTICAL`` implement
     ``vertical_matrices(vehicle, carbody=None)``; None means the default car body of
     :class:`railmdo.vehiclemodels.ride.RideOptions`.
+
+    Signs: the generalized force on the coordinates is ``-(K q + C q') + B r``; z is up, y to
+    the left, roll and pitch right-handed about x (forward) and y (left). ``coordinates`` must
+    equal :func:`railmdo.vehiclemodels.ride_layout.vertical_labels` in that order and
+    ``inputs`` :data:`railmdo.vehiclemodels.ride_layout.INPUT_LABELS`.
     """
 
     coordinates: tuple[str, ...]
@@ -104,6 +94,21 @@ class VerticalMatrices:
     C: np.ndarray
     B: np.ndarray
     carbody: Any = None
+    backend: str = ""
+
+
+@dataclass(frozen=True)
+class MassMatrix:
+    """A mass matrix with its coordinate labels.
+
+    For ``model="rigid"``: 6 coordinates per body, ``[x, y, z, rx, ry, rz]`` with global
+    translations of the centre of gravity (m) and Tait-Bryan (xyz) angles (rad), evaluated at
+    ``configuration`` (the same layout, one 6-vector per body).
+    """
+
+    coordinates: tuple[str, ...]
+    M: np.ndarray
+    configuration: np.ndarray
     backend: str = ""
 
 

@@ -3,10 +3,11 @@ reference backend's, on one vehicle.
 
 ``check(backend, reference, vehicle)`` returns failure messages (an empty list: conforms). It
 checks the labels and shapes of :class:`~railmdo.vehiclemodels.port.VerticalMatrices`, that M,
-K and C are symmetric and M positive definite, every matrix entry against the reference (to
-:data:`MATRIX_TOLERANCE` of the matrix's largest entry, naming the worst coordinate pair) and
-the modes: the eigenvalues of the first-order system paired by a minimum-distance assignment,
-to :data:`MODE_TOLERANCE` relative.
+K and C are symmetric and M positive definite, every matrix entry against the reference
+(scaled per coordinate by ``sqrt(s_i s_j)`` of the reference's diagonal, to
+:data:`MATRIX_TOLERANCE`, naming the worst coordinate pair) and the modes: the eigenvalues of
+the first-order system paired by a minimum-distance assignment, to :data:`MODE_TOLERANCE`
+relative.
 """
 
 from __future__ import annotations
@@ -43,15 +44,24 @@ def mode_difference(a: VerticalMatrices, b: VerticalMatrices) -> float:
     return float((cost[rows, cols] / np.maximum(np.abs(ea[rows]), 1.0)).max())
 
 
-def _compare(name: str, x: np.ndarray, y: np.ndarray, rows, cols) -> list[str]:
-    scale = max(float(np.abs(y).max()), 1e-300)
+def _scale(diagonal: np.ndarray) -> np.ndarray:
+    """Per-coordinate magnitudes, floored at 1e-12 of the largest (no division by zero)."""
+    d = np.abs(np.asarray(diagonal, float))
+    return np.maximum(d, 1e-12 * d.max()) if d.max() > 0 else np.ones_like(d)
+
+
+def _compare(name: str, x: np.ndarray, y: np.ndarray, rows, cols, scale) -> list[str]:
+    """Entry (i, j) against the reference, divided by ``scale[i, j]`` (``sqrt(s_i s_j)`` of
+    the reference's diagonal: the same in any units of the coordinates, and a small coupling
+    that is wrong is seen as clearly as a large one)."""
     diff = np.abs(x - y) / scale
     if diff.max() <= MATRIX_TOLERANCE:
         return []
     i, j = np.unravel_index(int(diff.argmax()), diff.shape)
+    bad = int((diff > MATRIX_TOLERANCE).sum())
     return [
-        f"{name}[{rows[i]}, {cols[j]}]: {x[i, j]:.10g} vs reference {y[i, j]:.10g} "
-        f"(difference {diff.max():.2e} of the largest entry, tolerance {MATRIX_TOLERANCE:g})"
+        f"{name}[{rows[i]}, {cols[j]}] = {x[i, j]:.10g}, reference {y[i, j]:.10g} (scaled "
+        f"difference {diff.max():.2e} > tolerance {MATRIX_TOLERANCE:g}; {bad} entries differ)"
     ]
 
 
@@ -83,8 +93,13 @@ def check(backend: Backend, reference: Backend, vehicle: Vehicle) -> list[str]:
     if np.linalg.eigvalsh(m.M).min() <= 0:
         problems.append("M: not positive definite")
     for field in ("M", "K", "C"):
-        problems += _compare(field, getattr(m, field), getattr(ref, field), labels, labels)
-    problems += _compare("B", m.B, ref.B, labels, INPUT_LABELS)
+        s = _scale(np.diag(getattr(ref, field)))
+        problems += _compare(
+            field, getattr(m, field), getattr(ref, field), labels, labels, np.sqrt(np.outer(s, s))
+        )
+    # B: rows on the stiffness diagonal, columns on each input's largest entry
+    s_k, s_b = _scale(np.diag(ref.K)), _scale(np.abs(ref.B).max(axis=0))
+    problems += _compare("B", m.B, ref.B, labels, INPUT_LABELS, np.sqrt(np.outer(s_k, s_b)))
     diff = mode_difference(m, ref)
     if diff > MODE_TOLERANCE:
         problems.append(
