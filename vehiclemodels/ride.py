@@ -236,7 +236,8 @@ def modal_model(
     a[n:, :n] = -mk[:, :n]
     a[n:, n:] = -mk[:, n : 2 * n]
     lam, phi = np.linalg.eig(a)
-    if not np.all(np.isfinite(lam)) or lam.real.max() >= 0:
+    # undamped modes read as round-off around zero: demand a margin of 1e-9 |lambda|
+    if not np.all(np.isfinite(lam)) or lam.real.max() >= -1e-9 * np.abs(lam).max():
         raise RideAnalysisError(
             f"the linear ride model is not asymptotically stable (largest real part "
             f"{lam.real.max():.3g} 1/s): no stationary response to the track"

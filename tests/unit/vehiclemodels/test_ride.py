@@ -8,6 +8,7 @@ import pytest
 from railmdo.adapters import get_backend
 from railmdo.vehiclemodels.layout import wheelset_x
 from railmdo.vehiclemodels.ride import (
+    RideAnalysisError,
     RideInputError,
     RideOptions,
     carbody_from_options,
@@ -166,3 +167,11 @@ def test_working_space_excess_enters_a_r(vehicle, reference):
     excess = np.clip(tight.working_space_rms - 0.001, 0, None).sum()
     assert excess > 0
     assert tight.ride_index == pytest.approx(tight.weighted_rms.sum() + 50.0 * excess, rel=1e-12)
+
+
+def test_an_undamped_model_has_no_stationary_response(reference):
+    undamped = load_vehicle("manchester").replace(
+        **{f"{stage}.{c}": 0.0 for stage in ("primary", "secondary") for c in ("cx", "cy", "cz")}
+    )
+    with pytest.raises(RideAnalysisError, match="not asymptotically stable"):
+        ride_quality(undamped, reference, RideOptions(structural_damping=0.0))
