@@ -19,6 +19,13 @@ from railmdo.vehiclemodels.ride_layout import (
 from railmdo.vehiclemodels.vehicle import PRESETS, load_vehicle
 
 TWO_PI = 2 * math.pi
+#: A very stiff, undamped car body: joints at 400-500 Hz free-free.
+STIFF = RideOptions(
+    bending_frequency_hz=400.0,
+    torsion_frequency_hz=450.0,
+    lateral_frequency_hz=500.0,
+    structural_damping=0.0,
+)
 
 
 def _undamped_frequencies(M, K):
@@ -132,12 +139,7 @@ def test_very_stiff_car_body_recovers_the_rigid_car_body(preset):
     """Joints at 400-500 Hz free-free: every mode of the rigid-car-body model below 30 Hz is
     found in the flexible model within 0.5 % (frequency and damping ratio)."""
     v = load_vehicle(preset)
-    options = RideOptions(
-        bending_frequency_hz=400.0,
-        torsion_frequency_hz=450.0,
-        lateral_frequency_hz=500.0,
-        structural_damping=0.0,
-    )
+    options = STIFF
     cb = carbody_from_options(v, options)
     flexible = get_backend("reference").vertical_matrices(v, cb)
     w_flex = _eig(flexible.M, flexible.K, flexible.C)
@@ -185,12 +187,7 @@ def _hand_bounce_pitch(v):
 @pytest.mark.parametrize("preset", PRESETS)
 def test_bounce_and_pitch_with_wheelsets_fixed_match_a_hand_calculation(preset):
     v = load_vehicle(preset)
-    options = RideOptions(
-        bending_frequency_hz=400.0,
-        torsion_frequency_hz=450.0,
-        lateral_frequency_hz=500.0,
-        structural_damping=0.0,
-    )
+    options = STIFF
     m = get_backend("exudyn").vertical_matrices(v, carbody_from_options(v, options))
     keep = [i for i, (b, _) in enumerate(VERTICAL_COORDINATES) if b < 7]  # wheelsets fixed
     f = _undamped_frequencies(m.M[np.ix_(keep, keep)], m.K[np.ix_(keep, keep)])
