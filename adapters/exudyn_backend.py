@@ -21,7 +21,13 @@ from railmdo.vehiclemodels.layout import (
     build_layout,
     lateral_labels,
 )
-from railmdo.vehiclemodels.port import BackendBase, Capability, LateralMatrices, MassMatrix
+from railmdo.vehiclemodels.port import (
+    BackendBase,
+    Capability,
+    LateralMatrices,
+    MassMatrix,
+    require,
+)
 from railmdo.vehiclemodels.vehicle import Vehicle
 
 
@@ -97,12 +103,16 @@ class ExudynModel:
 
 
 def build_model(
-    layout: Layout, with_contacts: bool = True, configuration: np.ndarray | None = None
+    layout: Layout,
+    with_contacts: bool = True,
+    configuration: np.ndarray | None = None,
+    assemble: bool = True,
 ) -> ExudynModel:
     """Build and assemble the Exudyn system of a layout.
 
     ``configuration`` (7 x 6: displacements in m, Tait-Bryan angles in rad) sets the initial
-    coordinates of the nodes, about which a linearization is taken.
+    coordinates of the nodes, about which a linearization is taken. ``assemble=False`` leaves
+    ``Assemble()`` to a caller that adds items of its own (assembling twice costs a build).
     """
     # Items are given as plain dictionaries (the itemInterface classes' own field names):
     # the same system, built in half the time, which matters once per design.
@@ -170,7 +180,8 @@ def build_model(
                     "springForceTorqueUserFunction": uf,
                 }
             )
-    mbs.Assemble()
+    if assemble:
+        mbs.Assemble()
     return model
 
 
@@ -184,7 +195,7 @@ class ExudynBackend(BackendBase):
     """Vehicle models built and linearized in Exudyn."""
 
     name = "exudyn"
-    capabilities = frozenset({Capability.LATERAL, Capability.MASS_MATRIX})
+    capabilities = frozenset({Capability.LATERAL, Capability.MASS_MATRIX, Capability.VERTICAL})
 
     def lateral_matrices(self, vehicle: Vehicle) -> LateralMatrices:
         model = build_model(build_layout(vehicle))
@@ -206,6 +217,15 @@ class ExudynBackend(BackendBase):
             C_gyro=C2 - C0,
             backend=self.name,
         )
+
+    def vertical_matrices(self, vehicle: Vehicle, carbody=None):
+        """The 36-DOF ride model (a ``VerticalMatrices``); ``carbody`` defaults to that of
+        ``RideOptions()``. Engine code: :mod:`railmdo.adapters.exudyn_vertical`."""
+        from railmdo.adapters.exudyn_vertical import vertical_matrices
+        from railmdo.vehiclemodels.ride import default_carbody
+
+        require(self, Capability.VERTICAL)  # a subclass may withdraw the capability
+        return vertical_matrices(vehicle, carbody or default_carbody(vehicle), self.name)
 
     def mass_matrix(self, vehicle: Vehicle, configuration: np.ndarray | None = None) -> MassMatrix:
         layout = build_layout(vehicle)

@@ -176,6 +176,23 @@ def hertz_contact(
     return HertzContact(a=float(a), b=float(b), normal_load=float(normal_load))
 
 
+def hertz_normal_stiffness(contact: HertzContact, young_modulus: float, poisson: float) -> float:
+    """Linearized normal stiffness dN/d(delta) in N/m of a Hertz contact at its load.
+
+    Approach of an elliptical contact (Johnson, "Contact Mechanics", 1985, sec. 3.5, with
+    identical materials, E* = E / (2 (1 - nu^2))): ``delta = p0 b K(e) / E*`` with the
+    maximum pressure ``p0 = 3 N / (2 pi a b)``, b the smaller semi-axis and K the complete
+    elliptic integral of the ellipse's eccentricity e. delta grows as N^(2/3), so the
+    stiffness is ``3 N / (2 delta)``. For a circle (a = b, K = pi/2) this is delta = a^2 / R.
+    """
+    a, b = max(contact.a, contact.b), min(contact.a, contact.b)
+    e2 = 1.0 - (b / a) ** 2
+    p0 = 3 * contact.normal_load / (2 * math.pi * a * b)
+    e_star = young_modulus / (2 * (1 - poisson**2))
+    delta = p0 * b * float(ellipk(e2)) / e_star
+    return 1.5 * contact.normal_load / delta
+
+
 def static_wheel_loads(vehicle: Vehicle) -> np.ndarray:
     """Static vertical wheel loads in N, shape (4 wheelsets, 2 wheels: left, right).
 
@@ -189,6 +206,19 @@ def static_wheel_loads(vehicle: Vehicle) -> np.ndarray:
     return np.full((4, 2), per_axle / 2)
 
 
+def static_hertz_contact(vehicle: Vehicle) -> HertzContact:
+    """Hertz ellipse of one wheel at the static wheel load (E = 2 G (1 + nu))."""
+    wr = vehicle.wheel_rail
+    return hertz_contact(
+        float(static_wheel_loads(vehicle)[0, 0]),
+        vehicle.wheelset.wheel_radius,
+        wr.wheel_transverse_radius,
+        wr.rail_crown_radius,
+        2 * wr.shear_modulus * (1 + wr.poisson),
+        wr.poisson,
+    )
+
+
 def creep_coefficients(vehicle: Vehicle) -> CreepCoefficients:
     """Kalker coefficients of one wheel at the static wheel load (or as given explicitly)."""
     wr = vehicle.wheel_rail
@@ -200,15 +230,7 @@ def creep_coefficients(vehicle: Vehicle) -> CreepCoefficients:
             f"wheel_rail.poisson: the shipped Kalker table holds for 0.25 only (got "
             f"{wr.poisson:g}); give f11, f22, f23 explicitly for another Poisson ratio"
         )
-    young = 2 * wr.shear_modulus * (1 + wr.poisson)
-    contact = hertz_contact(
-        load,
-        vehicle.wheelset.wheel_radius,
-        wr.wheel_transverse_radius,
-        wr.rail_crown_radius,
-        young,
-        wr.poisson,
-    )
+    contact = static_hertz_contact(vehicle)
     c11, c22, c23, c33 = kalker_coefficients(contact.a, contact.b)
     ab = contact.a * contact.b
     G = wr.shear_modulus

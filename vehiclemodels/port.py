@@ -83,6 +83,36 @@ class LateralMatrices:
 
 
 @dataclass(frozen=True)
+class VerticalMatrices:
+    """Linear vertical ride model ``M q'' + C q' + K q = B r(t)`` (36 coordinates).
+
+    ``coordinates`` label the 36 coordinates (car body segments and bogie frames y, z in m,
+    roll, pitch in rad; wheelsets z, roll). ``r`` are the rail heights under the eight wheels
+    (m, ``inputs``: wheelset-major, left then right); ``B`` (36 x 8) is the generalized force
+    per unit rail height (N/m, N m/m), acting through the wheel-rail contact springs. ``C``
+    includes the car body's structural damping. ``carbody`` is the
+    :class:`railmdo.vehiclemodels.carbody.FlexibleCarbody` the matrices were built for
+    (segments, joint stiffnesses, damping). Backends declaring ``VERTICAL`` implement
+    ``vertical_matrices(vehicle, carbody=None)``; None means the default car body of
+    :class:`railmdo.vehiclemodels.ride.RideOptions`.
+
+    Signs: the generalized force on the coordinates is ``-(K q + C q') + B r``; z is up, y to
+    the left, roll and pitch right-handed about x (forward) and y (left). ``coordinates`` must
+    equal :func:`railmdo.vehiclemodels.ride_layout.vertical_labels` in that order and
+    ``inputs`` :data:`railmdo.vehiclemodels.ride_layout.INPUT_LABELS`.
+    """
+
+    coordinates: tuple[str, ...]
+    inputs: tuple[str, ...]
+    M: np.ndarray
+    K: np.ndarray
+    C: np.ndarray
+    B: np.ndarray
+    carbody: Any = None
+    backend: str = ""
+
+
+@dataclass(frozen=True)
 class MassMatrix:
     """A mass matrix with its coordinate labels.
 
@@ -134,8 +164,10 @@ class LateralBackend(Backend, Protocol):
 class VerticalBackend(Backend, Protocol):
     """A backend with :attr:`Capability.VERTICAL`."""
 
-    def vertical_matrices(self, vehicle: Vehicle) -> Any:
-        """M, K, C of the 36-DOF ride model and its track-input matrices."""
+    def vertical_matrices(self, vehicle: Vehicle, carbody: Any = None) -> VerticalMatrices:
+        """M, K, C of the 36-DOF ride model and its track-input matrix (a
+        :class:`VerticalMatrices`); ``carbody`` is the flexible car body's discretization
+        (``None``: that of ``RideOptions()``)."""
         ...
 
 
@@ -191,7 +223,7 @@ class BackendBase:
         require(self, Capability.LATERAL)
         raise CapabilityError(f"backend {self.name!r} declares lateral but does not implement it")
 
-    def vertical_matrices(self, vehicle: Vehicle) -> Any:
+    def vertical_matrices(self, vehicle: Vehicle, carbody: Any = None) -> VerticalMatrices:
         require(self, Capability.VERTICAL)
         raise CapabilityError(f"backend {self.name!r} declares vertical but does not implement it")
 

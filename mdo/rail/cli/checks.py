@@ -96,6 +96,18 @@ def run_check(args: argparse.Namespace) -> int:
                 f"relative difference {agreement['max_relative_difference']:.2e} (tolerance "
                 f"{agreement['tolerance']:g}) -> {'ok' if agreement['passed'] else 'FAILED'}"
             )
+        if Capability.VERTICAL in backend.capabilities:
+            from railmdo.adapters.conformance.vertical import ride_agreement
+
+            ride = ride_agreement(vehicle, args.backend)
+            out["ride_backends"] = ride
+            ok = ok and ride["passed"]
+            lines.append(
+                f"ride model modes, {args.backend} vs reference on {vehicle.name!r}: max relative"
+                f" difference {ride['max_relative_mode_difference']:.2e} (tolerance "
+                f"{ride['tolerance']:g}) -> "
+                + ("ok" if ride["passed"] else "FAILED: " + "; ".join(ride["problems"]))
+            )
     lines.append(report.format())
     out["passed"] = ok
     print(json.dumps(out, indent=2) if args.json else "\n\n".join(lines))

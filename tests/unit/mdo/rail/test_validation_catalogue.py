@@ -105,11 +105,18 @@ def test_backend_without_capabilities_skips_what_needs_one():
     assert result.counts()["skip"] == len(cases(["stability"]))
 
 
+class LateralOnly(ReferenceBackend):
+    """The reference backend without its ride model: a backend lacking capabilities."""
+
+    name = "lateral_only"
+    capabilities = frozenset({Capability.LATERAL})
+
+
 def test_families_not_landed_are_noted_not_failed():
     pending = [name for name in PLANNED if name not in families()]
     if not pending:
         pytest.skip("every planned family has landed")
-    result = run(backend="reference", only=pending)
+    result = run(backend=LateralOnly(), only=pending)
     assert result.ok and result.rows == ()
     assert len(result.notes) == len(pending)
     for note, name in zip(result.notes, pending, strict=True):
@@ -180,7 +187,7 @@ def test_verdicts_failure_error_trend_and_slow():
     assert run_case(slow, None).status == "skip"
     assert run_case(slow, None, include_slow=True).status == "pass"
     needs = _case(lambda b, x: x, Near(1.0), capability=Capability.VERTICAL)
-    assert "lacks capability 'vertical'" in run_case(needs, ReferenceBackend()).detail
+    assert "lacks capability 'vertical'" in run_case(needs, LateralOnly()).detail
 
 
 def test_elementwise_tolerance_and_formatting():
