@@ -1,32 +1,57 @@
-"""Batch evaluation of (group, inputs) tasks: in-process or in a local process pool.
+"""Batch evaluation of (group, inputs) tasks: in-process or in a local pool of processes.
 
-The :class:`BatchEvaluator` protocol is the extension point for other executors (a Dask one
-is planned): ``run(tasks)`` yields lists of ``(task index, TaskResult)`` as they complete, in
-any order; ``close()`` frees resources. A failure inside a design never raises: it comes back
-as a failed :class:`~railmdo.mdo.formulations.TaskResult` with its reason.
+The :class:`BatchEvaluator` protocol is the extension point for other executors (Dask):
+``run(tasks)`` yields lists of ``(task index, TaskResult)`` as they complete, in any order;
+``close()`` frees resources. A failure inside a design never raises: it comes back as a failed
+:class:`~railmdo.mdo.formulations.TaskResult` with its reason. A time limit per task is a
+setting of the evaluator (``timeout=`` of the two evaluators here), not of the protocol.
 
-:class:`ProcessPoolEvaluator` (spawn start method) sends the pickled formulation once to every
-worker (workers build their own engine sessions), chunks tasks, and survives worker deaths: it
-rebuilds the pool, re-runs the unfinished tasks in parallel as single-task chunks, runs a task
-caught in repeated breakdowns alone, and records a task that kills its worker even when run
-alone as failed. pygmo's ``mp_bfe`` is deliberately not used (it
-hangs when a worker dies).
+:class:`ProcessPoolEvaluator` runs its own spawned worker processes, one pipe each, and hands
+each worker one chunk of tasks at a time; a worker reports every task as it finishes it, so the
+driver always knows which task each worker is running and since when. Hence:
+
+- a task that runs past ``timeout`` is recorded as failed ("timeout after N s") and its worker
+  is killed and replaced; the rest of its chunk runs elsewhere;
+- a worker that dies (segfault, out of memory, ``os._exit``, kill) is charged to exactly the
+  task it was running: that task is run once more (``retries``) and recorded as failed if its
+  worker dies again; nothing else is re-run;
+- workers ignore SIGINT (Ctrl-C is the driver's business: no worker tracebacks), and they exit
+  when their driver is gone, however it went (``kill -9`` included): on Linux the kernel kills
+  them (``PR_SET_PDEATHSIG``), elsewhere a watchdog thread in each worker sees that its
+  parent changed within half a second. pygmo's ``mp_bfe`` is not used (it hangs when a worker
+  dies).
+
+:class:`SerialEvaluator` runs tasks in this process; its timeout is a ``SIGALRM`` timer, which
+interrupts Python code (a discipline stuck inside a C extension is interrupted when it returns
+to Python), and is enforced only when the study runs in the main thread.
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import math
 import multiprocessing
+import os
 import pickle
+import signal
+import sys
+import threading
+import time
+import traceback
 from collections import deque
 from collections.abc import Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from multiprocessing.connection import wait as wait_for
 from typing import Protocol, runtime_checkable
 
 from railmdo.mdo.discipline import is_int
-from railmdo.mdo.formulations import Formulation, TaskResult
+from railmdo.mdo.formulations import (
+    EvaluationTimeout,
+    Formulation,
+    TaskResult,
+    timeout_reason,
+)
 
 
 @dataclass(frozen=True)
@@ -48,18 +73,74 @@ class BatchEvaluator(Protocol):
     def close(self) -> None: ...
 
 
+def check_timeout(timeout: float | None, field: str = "timeout") -> float | None:
+    """``None`` (no limit) or a finite number of seconds > 0; else ValueError naming ``field``."""
+    if timeout is None:
+        return None
+    if not (
+        isinstance(timeout, (int, float))
+        and not isinstance(timeout, bool)
+        and math.isfinite(timeout)
+        and timeout > 0
+    ):
+        raise ValueError(
+            f"{field}: must be None (no limit) or a finite number of seconds > 0, got {timeout!r}"
+        )
+    return float(timeout)
+
+
 class SerialEvaluator:
-    """Evaluates tasks one by one in this process (``workers = 1``)."""
+    """Evaluates tasks one by one in this process (``workers = 1``).
+
+    Parameters
+    ----------
+    formulation
+        The built formulation.
+    timeout
+        Seconds per task, or None. Enforced by a ``SIGALRM`` timer when running in the main
+        thread of a platform that has ``setitimer`` (it interrupts Python code, and code in
+        a C extension when that returns to Python); not enforced otherwise.
+    """
 
     workers = 1
 
-    def __init__(self, formulation: Formulation):
+    def __init__(self, formulation: Formulation, timeout: float | None = None):
         self.formulation = formulation
+        self.timeout = check_timeout(timeout)
         self.restarts = 0
 
     def run(self, tasks: Sequence[Task]) -> Iterator[list[tuple[int, TaskResult]]]:
         for i, t in enumerate(tasks):
-            yield [(i, self.formulation.run_group(t.group, t.inputs))]
+            yield [(i, self._run(t))]
+
+    def _run(self, t: Task) -> TaskResult:
+        timeout = self.timeout
+        if (
+            timeout is None
+            or not hasattr(signal, "setitimer")
+            or threading.current_thread() is not threading.main_thread()
+        ):
+            return self.formulation.run_group(t.group, t.inputs)
+        armed = [True]
+
+        def expire(signum, frame):
+            if armed[0]:
+                raise EvaluationTimeout(timeout_reason(timeout))
+
+        previous = signal.signal(signal.SIGALRM, expire)
+        t0 = time.perf_counter()
+        try:
+            signal.setitimer(signal.ITIMER_REAL, timeout)
+            try:
+                result = self.formulation.run_group(t.group, t.inputs)
+                armed[0] = False
+            except EvaluationTimeout as exc:  # fired between two statements of run_group
+                armed[0] = False
+                result = TaskResult(None, str(exc), 1, time.perf_counter() - t0, _me())
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
+        return result
 
     def close(self) -> None:
         pass
@@ -71,25 +152,141 @@ class SerialEvaluator:
         self.close()
 
 
-_WORKER_FORMULATION: Formulation | None = None
+def _me() -> str:
+    return f"pid{os.getpid()}"
 
 
-def _init_worker(payload: bytes) -> None:
-    global _WORKER_FORMULATION
-    _WORKER_FORMULATION = pickle.loads(payload)
+# -- worker side -----------------------------------------------------------------------------
+PR_SET_PDEATHSIG = 1
+WATCHDOG_PERIOD = 0.5  # seconds between two checks of the parent in a worker
 
 
-def _run_chunk(chunk: list[tuple[int, int, dict]]) -> list[tuple[int, TaskResult]]:
-    f = _WORKER_FORMULATION
-    assert f is not None, "worker not initialized"
-    return [(i, f.run_group(g, inputs)) for i, g, inputs in chunk]
+def _die_with_parent(parent: int, pdeathsig: bool) -> None:
+    """End this worker when its driver is gone (kernel signal on Linux, else a watchdog)."""
+    if pdeathsig and sys.platform.startswith("linux"):
+        with contextlib.suppress(Exception):
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+
+    def watch():
+        while True:
+            if os.getppid() != parent:
+                os._exit(1)
+            time.sleep(WATCHDOG_PERIOD)
+
+    if os.getppid() != parent:  # the driver died before the kernel signal was set
+        os._exit(1)
+    threading.Thread(target=watch, name="railmdo-watchdog", daemon=True).start()
 
 
-DIED = "worker process died while evaluating this design (it was re-run alone and died again)"
+def _worker_main(conn, payload: bytes, parent: int, pdeathsig: bool) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the driver
+    _die_with_parent(parent, pdeathsig)
+    try:
+        formulation = pickle.loads(payload)
+    except BaseException:
+        conn.send(("error", traceback.format_exc()))
+        return
+    conn.send(("ready", os.getpid()))
+    while True:
+        try:
+            chunk = conn.recv()
+        except (EOFError, OSError):
+            return
+        if chunk is None:
+            return
+        for i, g, inputs in chunk:
+            result = formulation.run_group(g, inputs)
+            try:
+                conn.send(("done", i, result))
+            except (EOFError, OSError):
+                return
+            except Exception as exc:  # the outputs cannot be pickled back
+                bad = TaskResult(None, f"{type(exc).__name__}: {exc}", result.calls, 0.0, _me())
+                conn.send(("done", i, bad))
+
+
+# -- driver side -----------------------------------------------------------------------------
+DIED = "worker process died while evaluating this design"
+START_FAILURES = 3  # workers dying before they are ready, in a row, before giving up
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """Start children with SIGINT ignored (inherited through exec: no tracebacks at start)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _how(exitcode: int | None) -> str:
+    if exitcode is None:
+        return "exit status unknown"
+    if exitcode < 0:
+        try:
+            return f"killed by {signal.Signals(-exitcode).name}"
+        except ValueError:
+            return f"killed by signal {-exitcode}"
+    return f"exit code {exitcode}"
+
+
+class _Worker:
+    """One worker process, its pipe, and the chunk it is running."""
+
+    def __init__(self, ctx, payload: bytes):
+        parent_end, child_end = ctx.Pipe(duplex=True)
+        main = threading.current_thread() is threading.main_thread()
+        self.process = ctx.Process(
+            target=_worker_main,
+            args=(child_end, payload, os.getpid(), main),
+            name="railmdo-worker",
+            daemon=True,
+        )
+        with _sigint_ignored():
+            self.process.start()
+        child_end.close()
+        self.conn = parent_end
+        self.pid = self.process.pid
+        self.ready = False
+        self.chunk: list | None = None
+        self.position = 0  # index in chunk of the task running now
+        self.started: float | None = None  # monotonic start of that task (once ready)
+        self.results: list[tuple[int, TaskResult]] = []
+
+    def assign(self, chunk: list) -> None:
+        self.chunk, self.position, self.results = chunk, 0, []
+        self.started = time.monotonic() if self.ready else None
+        self.conn.send(chunk)
+
+    @property
+    def current(self):
+        return self.chunk[self.position]
+
+    def rest(self) -> list:
+        """Tasks of the chunk not started yet."""
+        return self.chunk[self.position + 1 :]
+
+    def kill(self) -> None:
+        if self.process.is_alive():
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self.pid, signal.SIGKILL)
+        self.process.join(5)
+        self.conn.close()
+
+    def stop(self) -> None:
+        """Ask an idle worker to exit; kill it if it does not within a second."""
+        with contextlib.suppress(OSError, ValueError):
+            self.conn.send(None)
+        self.process.join(1)
+        self.kill()
 
 
 class ProcessPoolEvaluator:
-    """Evaluates tasks in a local pool of spawned processes.
+    """Evaluates tasks in a local pool of spawned worker processes.
 
     Parameters
     ----------
@@ -98,11 +295,18 @@ class ProcessPoolEvaluator:
     workers
         Number of worker processes (>= 1).
     chunksize
-        Tasks per submitted chunk; default ``max(1, ceil(n / (4 * workers)))``.
+        Tasks per chunk handed to a worker; default ``max(1, ceil(n / (4 * workers)))``.
     retries
-        When a worker dies, the tasks of the lost chunks are re-run in parallel, one task per
-        chunk; a task lost in more than ``retries`` such breakdowns is then run alone, and
-        recorded as failed if its worker dies again.
+        Times a task whose worker died while running it is run again before it is recorded
+        as failed (``DIED``).
+    timeout
+        Seconds a task may run (None: no limit); past it the task is recorded as failed
+        ("timeout after N s") and its worker is killed and replaced.
+
+    Attributes
+    ----------
+    restarts, reruns, timeouts
+        Workers replaced, tasks re-run after their worker died, tasks stopped by the timeout.
     """
 
     def __init__(
@@ -111,6 +315,7 @@ class ProcessPoolEvaluator:
         workers: int,
         chunksize: int | None = None,
         retries: int = 1,
+        timeout: float | None = None,
     ):
         if not (is_int(workers) and workers >= 1):
             raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
@@ -118,6 +323,7 @@ class ProcessPoolEvaluator:
             raise ValueError(f"chunksize: must be an integer >= 1 or None, got {chunksize!r}")
         if not (is_int(retries) and retries >= 0):
             raise ValueError(f"retries: must be an integer >= 0, got {retries!r}")
+        self.timeout = check_timeout(timeout)
         try:
             self._payload = pickle.dumps(formulation)
         except Exception as exc:
@@ -129,31 +335,57 @@ class ProcessPoolEvaluator:
         self.workers = workers
         self.chunksize = chunksize
         self.retries = retries
-        self.restarts = 0
-        self.alone_runs = 0
-        self._pool: ProcessPoolExecutor | None = None
+        self.restarts = self.reruns = self.timeouts = 0
+        self._ctx = multiprocessing.get_context("spawn")
+        self._pool: list[_Worker] = []
+        self._start_failures = 0
 
-    def _get_pool(self) -> ProcessPoolExecutor:
-        if self._pool is None:
-            self._pool = ProcessPoolExecutor(
-                max_workers=self.workers,
-                mp_context=multiprocessing.get_context("spawn"),
-                initializer=_init_worker,
-                initargs=(self._payload,),
-            )
-        return self._pool
+    # -- workers -------------------------------------------------------------------------
+    def _fill(self) -> None:
+        while len(self._pool) < self.workers:
+            self._pool.append(_Worker(self._ctx, self._payload))
 
-    def _discard_pool(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
-            self.restarts += 1
+    def _replace(self, w: _Worker) -> None:
+        w.kill()
+        self._pool.remove(w)
+        self.restarts += 1
 
     def start(self) -> None:
-        """Start the workers now (otherwise they start on the first batch)."""
-        pool = self._get_pool()
-        list(pool.map(int, range(self.workers)))
+        """Start the workers now and wait until they are ready (else: on the first batch)."""
+        self._fill()
+        while not all(w.ready for w in self._pool):
+            wait_for([w.conn for w in self._pool if not w.ready])
+            for w in [w for w in self._pool if not w.ready]:
+                if self._drain(w)[1]:
+                    self._died(w, deque(), {})
 
+    def _drain(self, w: _Worker) -> tuple[list[tuple[int, TaskResult]], bool]:
+        """Read what ``w`` has sent: (finished chunk results or [], whether ``w`` died)."""
+        done: list[tuple[int, TaskResult]] = []
+        while True:
+            try:
+                if not w.conn.poll():
+                    return done, False
+                msg = w.conn.recv()
+            except (EOFError, OSError):
+                return done, True
+            kind = msg[0]
+            if kind == "ready":
+                w.ready = True
+                self._start_failures = 0
+                if w.chunk is not None:
+                    w.started = time.monotonic()
+            elif kind == "error":
+                self.close()
+                raise RuntimeError(f"a worker process could not load the formulation:\n{msg[1]}")
+            else:  # "done"
+                w.results.append((msg[1], msg[2]))
+                w.position += 1
+                w.started = time.monotonic()
+                if w.position == len(w.chunk):
+                    done, w.chunk, w.results = done + w.results, None, []
+
+    # -- batches -------------------------------------------------------------------------
     def run(self, tasks: Sequence[Task]) -> Iterator[list[tuple[int, TaskResult]]]:
         n = len(tasks)
         if n == 0:
@@ -161,80 +393,102 @@ class ProcessPoolEvaluator:
         size = self.chunksize or max(1, math.ceil(n / (4 * self.workers)))
         items = [(i, t.group, t.inputs) for i, t in enumerate(tasks)]
         queue = deque(items[k : k + size] for k in range(0, n, size))
-        alone: deque = deque()  # suspects to re-run with nothing else in flight
-        tries: dict[int, int] = {}  # breakdowns each single-task suspect was in flight for
-        inflight: dict = {}
-        while queue or alone or inflight:
-            if alone and not inflight:
-                yield [self._isolated(alone.popleft())]
-                continue
-            pool = self._get_pool()
-            while queue and not alone and len(inflight) < 2 * self.workers:
-                chunk = queue.popleft()
-                try:
-                    inflight[pool.submit(_run_chunk, chunk)] = chunk
-                except BrokenProcessPool:  # it broke since the last wait: collect below
-                    queue.appendleft(chunk)
-                    break
-            if not inflight:  # broke with nothing of ours in flight
-                self._discard_pool()
-                continue
-            done, _ = wait(inflight, return_when=FIRST_COMPLETED)
-            broken: list[list] = []
-            for fut in done:
-                chunk = inflight.pop(fut)
-                out = self._collect(fut, chunk, broken)
+        deaths: dict[int, int] = {}
+        try:
+            while queue or any(w.chunk is not None for w in self._pool):
+                self._fill()
+                for w in self._pool:
+                    if w.chunk is None and queue:
+                        w.assign(queue.popleft())
+                busy = [w for w in self._pool if w.chunk is not None]
+                wait_for(
+                    [w.conn for w in busy] + [w.process.sentinel for w in busy],
+                    self._next_deadline(busy),
+                )
+                out: list[tuple[int, TaskResult]] = []
+                for w in busy:
+                    done, died = self._drain(w)
+                    out += done
+                    if died:
+                        out += self._died(w, queue, deaths)
+                    elif self._overdue(w):
+                        out += self._expired(w, queue)
                 if out:
                     yield out
-            if not broken:
-                continue
-            # a worker died: every future still in flight is lost with the pool
-            for fut, chunk in list(inflight.items()):
-                wait([fut])
-                out = self._collect(fut, chunk, broken)
-                if out:
-                    yield out
-            inflight.clear()
-            self._discard_pool()
-            for chunk in broken:
-                if len(chunk) > 1:  # split: re-run its tasks in parallel, one per chunk
-                    queue.extendleft([item] for item in reversed(chunk))
-                    continue
-                item = chunk[0]
-                tries[item[0]] = tries.get(item[0], 0) + 1
-                if tries[item[0]] > self.retries:
-                    alone.append(item)
-                else:
-                    queue.appendleft([item])
+        finally:  # interrupted (Ctrl-C, an error in the caller): stop work in flight now
+            for w in [w for w in self._pool if w.chunk is not None]:
+                self._replace(w)
 
-    @staticmethod
-    def _collect(fut, chunk, broken) -> list[tuple[int, TaskResult]]:
-        try:
-            return fut.result()
-        except BrokenProcessPool:
-            broken.append(chunk)
-            return []
-        except KeyboardInterrupt:
-            raise
-        except BaseException as exc:  # e.g. a result that cannot be pickled back
-            return [(i, TaskResult(None, f"{type(exc).__name__}: {exc}")) for i, _, _ in chunk]
+    def _next_deadline(self, busy: list[_Worker]) -> float | None:
+        if self.timeout is None:
+            return None
+        now = time.monotonic()
+        left = [w.started + self.timeout - now for w in busy if w.started is not None]
+        return max(0.0, min(left)) if left else None
 
-    def _isolated(self, item) -> tuple[int, TaskResult]:
-        self.alone_runs += 1
-        try:
-            return self._get_pool().submit(_run_chunk, [item]).result()[0]
-        except BrokenProcessPool:
-            self._discard_pool()
-            return (item[0], TaskResult(None, DIED))
-        except KeyboardInterrupt:
-            raise
-        except BaseException as exc:
-            return (item[0], TaskResult(None, f"{type(exc).__name__}: {exc}"))
+    def _overdue(self, w: _Worker) -> bool:
+        return (
+            self.timeout is not None
+            and w.chunk is not None
+            and w.started is not None
+            and time.monotonic() - w.started >= self.timeout
+        )
+
+    def _expired(self, w: _Worker, queue: deque) -> list[tuple[int, TaskResult]]:
+        """``w`` ran its task past the timeout: record it, kill and replace the worker."""
+        i = w.current[0]
+        elapsed = time.monotonic() - w.started
+        # at least the discipline call that was running
+        failed = TaskResult(None, timeout_reason(self.timeout), 1, elapsed, f"pid{w.pid}")
+        results = [*w.results, (i, failed)]
+        if w.rest():
+            queue.appendleft(w.rest())
+        self.timeouts += 1
+        self._replace(w)
+        return results
+
+    def _died(self, w: _Worker, queue: deque, deaths: dict) -> list[tuple[int, TaskResult]]:
+        """``w`` died: charge the task it was running; its other tasks run elsewhere."""
+        w.process.join(5)
+        results = list(w.results)
+        if not w.ready:  # died while starting: not the fault of a task
+            if w.chunk is not None:
+                queue.appendleft(w.chunk)
+            self._start_failures += 1
+            if self._start_failures >= START_FAILURES:
+                self._replace(w)
+                self.close()
+                raise RuntimeError(
+                    f"worker processes die while starting ({_how(w.process.exitcode)}, "
+                    f"{START_FAILURES} times in a row)"
+                )
+        elif w.chunk is not None:
+            item, rest = w.current, w.rest()
+            deaths[item[0]] = deaths.get(item[0], 0) + 1
+            if deaths[item[0]] > self.retries:
+                reason = (
+                    f"{DIED} ({_how(w.process.exitcode)}; it was run {deaths[item[0]]} times "
+                    "and its worker died each time)"
+                )
+                # each attempt made at least the discipline call that killed it
+                results.append(
+                    (item[0], TaskResult(None, reason, deaths[item[0]], 0.0, f"pid{w.pid}"))
+                )
+            else:
+                self.reruns += 1
+                queue.appendleft([item])  # alone, so that a second death is its own
+            if rest:
+                queue.appendleft(rest)
+        self._replace(w)
+        return results
 
     def close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+        pool, self._pool = self._pool, []
+        for w in pool:
+            if w.chunk is None and w.process.is_alive():
+                w.stop()
+            else:
+                w.kill()
 
     def __enter__(self):
         return self
@@ -242,13 +496,20 @@ class ProcessPoolEvaluator:
     def __exit__(self, *exc):
         self.close()
 
+    def __del__(self):  # a pool dropped without close(): do not leave workers behind
+        with contextlib.suppress(Exception):
+            self.close()
+
 
 def make_evaluator(
-    formulation: Formulation, workers: int = 1, chunksize: int | None = None
+    formulation: Formulation,
+    workers: int = 1,
+    chunksize: int | None = None,
+    timeout: float | None = None,
 ) -> BatchEvaluator:
     """``SerialEvaluator`` for one worker, else a ``ProcessPoolEvaluator``."""
     if not (is_int(workers) and workers >= 1):
         raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
     if workers == 1:
-        return SerialEvaluator(formulation)
-    return ProcessPoolEvaluator(formulation, workers, chunksize)
+        return SerialEvaluator(formulation, timeout)
+    return ProcessPoolEvaluator(formulation, workers, chunksize, timeout=timeout)

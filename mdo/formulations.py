@@ -38,6 +38,19 @@ class MDAConvergenceError(AnalysisError):
     """The Gauss-Seidel multidisciplinary analysis did not converge."""
 
 
+class EvaluationTimeout(BaseException):
+    """Raised inside an evaluation that ran past its time limit (in-process timeouts).
+
+    A ``BaseException`` so that a discipline's own ``except Exception`` does not swallow it;
+    its text is the recorded reason, ``"timeout after N s"``.
+    """
+
+
+def timeout_reason(seconds: float) -> str:
+    """The recorded reason of an evaluation stopped by its time limit."""
+    return f"timeout after {seconds:g} s"
+
+
 def _union(items) -> tuple[str, ...]:
     seen: dict[str, None] = {}
     for group in items:
@@ -281,6 +294,8 @@ class Formulation:
             error = ""
         except AnalysisError as exc:
             outputs, error = None, f"AnalysisError: {exc.reason}"
+        except EvaluationTimeout as exc:
+            outputs, error = None, str(exc)
         except KeyboardInterrupt:
             raise
         except BaseException as exc:  # a bug, solver crash or sys.exit() in one design

@@ -18,7 +18,10 @@ Schema (table ``evaluations``)::
 
 The store runs in WAL mode with ``synchronous = FULL`` (every commit is durable); only the
 driver process writes, in ``BEGIN IMMEDIATE`` transactions with a busy timeout. Never put it
-on NFS.
+on NFS. Any number of studies may share one store (it is the persistent look-up table).
+
+A store that cannot be used (not a file, not a database, a foreign database, read-only, full)
+raises :class:`StoreError`, whose message names the file and says what to do.
 """
 
 from __future__ import annotations
@@ -26,14 +29,22 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
+import os
+import random
 import sqlite3
 import struct
 import time
 from collections.abc import Iterable, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 SCHEMA_VERSION = "1"
+TABLES = ("evaluations", "meta")
+
+
+class StoreError(Exception):
+    """An evaluation store that cannot be opened, read or written (the message says why)."""
 
 
 @dataclass
@@ -81,14 +92,77 @@ class EvaluationStore:
     """
 
     def __init__(self, path: str | Path, timeout: float = 30.0):
+        if str(path).strip() == "":
+            raise StoreError(
+                "store: an empty path is not a file name; give a file such as 'study.db', "
+                "or ':memory:' for a throw-away store"
+            )
         self.path = str(path)
-        self._db = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
-        self._db.execute(f"PRAGMA busy_timeout = {int(timeout * 1000)}")
-        if self.path != ":memory:":
-            self._db.execute("PRAGMA journal_mode = WAL")
-        # FULL: a committed row survives a power loss, like the fsynced checkpoint that may
-        # refer to it (NORMAL in WAL mode can lose the last transactions)
-        self._db.execute("PRAGMA synchronous = FULL")
+        self.timeout = float(timeout)
+        memory = self.path == ":memory:"
+        if not memory:
+            _check_path(Path(self.path))
+        try:
+            self._db = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
+        except sqlite3.Error as exc:
+            raise self._error(exc, "opening") from exc
+        try:
+            with self._guard("opening"):
+                self._db.execute(f"PRAGMA busy_timeout = {int(timeout * 1000)}")
+                self._check_not_foreign()
+                if not memory:
+                    self._switch_to_wal()
+                # FULL: a committed row survives a power loss, like the fsynced checkpoint
+                # that may refer to it (NORMAL in WAL mode can lose the last transactions)
+                self._db.execute("PRAGMA synchronous = FULL")
+                self._create_schema()
+        except BaseException:
+            self._db.close()
+            raise
+
+    def _switch_to_wal(self) -> None:
+        """``PRAGMA journal_mode = WAL``, retried while another process holds the lock.
+
+        Switching a new database to WAL needs an exclusive lock; when two processes open a new
+        store at once, SQLite reports "database is locked" at once for one of them instead of
+        waiting (its busy handler would deadlock), so the switch is retried here until the
+        busy timeout.
+        """
+        deadline = time.monotonic() + self.timeout
+        while True:
+            try:
+                mode = self._db.execute("PRAGMA journal_mode = WAL").fetchone()[0]
+            except sqlite3.OperationalError as exc:
+                if "locked" not in str(exc) or time.monotonic() > deadline:
+                    raise
+                time.sleep(random.uniform(0.005, 0.05))
+                continue
+            if mode.lower() == "wal":
+                return
+            if time.monotonic() > deadline:
+                raise StoreError(
+                    f"store {self.path}: SQLite could not switch it to WAL mode (journal mode "
+                    f"{mode!r}); the store must be on a local file system where SQLite can "
+                    "create its -wal and -shm files next to it"
+                )
+            time.sleep(random.uniform(0.005, 0.05))
+
+    def _check_not_foreign(self) -> None:
+        """Refuse a database of another application (before changing anything in it)."""
+        tables = {
+            r[0]
+            for r in self._db.execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'"
+            )
+        }
+        if tables and not set(TABLES) <= tables:
+            raise StoreError(
+                f"store {self.path}: an SQLite database of something else (tables "
+                f"{sorted(tables)}), not a railmdo evaluation store; give store= another file "
+                "(railmdo does not add its tables to a foreign database)"
+            )
+
+    def _create_schema(self) -> None:
         self._db.execute("BEGIN IMMEDIATE")
         try:
             self._db.execute(
@@ -111,10 +185,70 @@ class EvaluationStore:
             self._db.execute(
                 "INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (SCHEMA_VERSION,)
             )
+            version = self._db.execute(
+                "SELECT value FROM meta WHERE key = 'schema_version'"
+            ).fetchone()[0]
+            if version != SCHEMA_VERSION:
+                raise StoreError(
+                    f"store {self.path}: schema version {version!r}, this railmdo reads "
+                    f"version {SCHEMA_VERSION!r}; use the railmdo version that wrote it, or "
+                    "give store= another file"
+                )
             self._db.execute("COMMIT")
         except BaseException:
-            self._db.execute("ROLLBACK")
+            self._rollback()
             raise
+
+    def _rollback(self) -> None:
+        # SQLite may have rolled back by itself (e.g. on a full disk): a second ROLLBACK
+        # would raise "cannot rollback - no transaction is active" and hide the cause
+        if self._db.in_transaction:
+            try:
+                self._db.execute("ROLLBACK")
+            except sqlite3.Error:
+                pass
+
+    @contextmanager
+    def _guard(self, doing: str):
+        """Turn SQLite errors into a :class:`StoreError` naming the file and what to do."""
+        try:
+            yield
+        except sqlite3.Error as exc:
+            self._rollback()
+            raise self._error(exc, doing) from exc
+
+    def _error(self, exc: sqlite3.Error, doing: str) -> StoreError:
+        msg = str(exc)
+        low = msg.lower()
+        where = f"store {self.path}"
+        if "not a database" in low or "malformed" in low:
+            advice = (
+                "the file is not an SQLite database, or it is corrupt: move it away and give "
+                "store= another file (a copy may be recoverable with `sqlite3 FILE .recover`)"
+            )
+        elif "readonly" in low or "read-only" in low:
+            advice = (
+                "it is read-only: the study writes every evaluation, so make the file and its "
+                "folder writable, or copy the store to a writable folder"
+            )
+        elif "disk is full" in low or "full" in low:
+            advice = (
+                "free disk space (or give store= a file on another disk), then resume: every "
+                "evaluation committed before is kept"
+            )
+        elif "locked" in low or "busy" in low:
+            advice = (
+                f"another process held it locked for more than {self.timeout:g} s; try again "
+                "when it is idle (and never put a store on NFS)"
+            )
+        elif "unable to open" in low:
+            advice = (
+                "check that the folder exists and that the file and folder are readable and "
+                "writable (SQLite creates -wal and -shm files next to the store)"
+            )
+        else:
+            advice = "check the file (a copy of it may be inspected with any SQLite client)"
+        return StoreError(f"{where}: {doing} failed: {msg}; {advice}")
 
     def close(self) -> None:
         self._db.close()
@@ -146,34 +280,36 @@ class EvaluationStore:
         if not rows:
             return 0
         before = self._db.total_changes
-        self._db.execute("BEGIN IMMEDIATE")
-        try:
-            self._db.executemany(
-                "INSERT OR IGNORE INTO evaluations (model_hash, design_hash, design, outputs, "
-                "status, error, wall_time, worker, calls, seed, created) "
-                "VALUES (?,?,?,?,?,?,?,?,?,?,?)",
-                rows,
-            )
-            self._db.execute("COMMIT")
-        except BaseException:
-            self._db.execute("ROLLBACK")
-            raise
+        with self._guard("writing evaluations"):
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                self._db.executemany(
+                    "INSERT OR IGNORE INTO evaluations (model_hash, design_hash, design, "
+                    "outputs, status, error, wall_time, worker, calls, seed, created) "
+                    "VALUES (?,?,?,?,?,?,?,?,?,?,?)",
+                    rows,
+                )
+                self._db.execute("COMMIT")
+            except BaseException:
+                self._rollback()
+                raise
         return self._db.total_changes - before
 
     def get_many(self, model: str, hashes: Sequence[str]) -> dict[str, Evaluation]:
         """Stored evaluations of ``model`` among ``hashes`` (hash -> Evaluation)."""
         found: dict[str, Evaluation] = {}
         hashes = list(hashes)
-        for i in range(0, len(hashes), 500):
-            part = hashes[i : i + 500]
-            marks = ",".join("?" * len(part))
-            for row in self._db.execute(
-                f"SELECT {_COLUMNS} FROM evaluations WHERE model_hash = ? "
-                f"AND design_hash IN ({marks})",
-                [model, *part],
-            ):
-                e = _row(row)
-                found[e.design_hash] = e
+        with self._guard("reading evaluations"):
+            for i in range(0, len(hashes), 500):
+                part = hashes[i : i + 500]
+                marks = ",".join("?" * len(part))
+                for row in self._db.execute(
+                    f"SELECT {_COLUMNS} FROM evaluations WHERE model_hash = ? "
+                    f"AND design_hash IN ({marks})",
+                    [model, *part],
+                ):
+                    e = _row(row)
+                    found[e.design_hash] = e
         return found
 
     def records(self, model: str | None = None) -> list[Evaluation]:
@@ -183,14 +319,16 @@ class EvaluationStore:
         if model is not None:
             sql += " WHERE model_hash = ?"
             args.append(model)
-        return [_row(r) for r in self._db.execute(sql + " ORDER BY id", args)]
+        with self._guard("reading evaluations"):
+            return [_row(r) for r in self._db.execute(sql + " ORDER BY id", args)]
 
     def count(self, model: str | None = None) -> int:
-        if model is None:
-            return self._db.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0]
-        return self._db.execute(
-            "SELECT COUNT(*) FROM evaluations WHERE model_hash = ?", (model,)
-        ).fetchone()[0]
+        with self._guard("counting evaluations"):
+            if model is None:
+                return self._db.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0]
+            return self._db.execute(
+                "SELECT COUNT(*) FROM evaluations WHERE model_hash = ?", (model,)
+            ).fetchone()[0]
 
     def to_csv(self, path: str | Path, model: str | None = None) -> Path:
         """Write the evaluations as CSV: one column per design variable and output."""
@@ -199,6 +337,25 @@ class EvaluationStore:
     def to_pandas(self, model: str | None = None):
         """The evaluations as a pandas DataFrame (needs pandas)."""
         return to_pandas(self.records(model))
+
+
+def _check_path(path: Path) -> None:
+    """Refuse what SQLite would report obscurely: a folder, or a file this user cannot write."""
+    if path.is_dir():
+        raise StoreError(
+            f"store {path}: is a folder, not a file; give a file name, e.g. {path / 'study.db'}"
+        )
+    if path.exists() and not os.access(path, os.R_OK | os.W_OK):
+        raise StoreError(
+            f"store {path}: is read-only for this user; the study writes every evaluation, so "
+            "make it writable (chmod u+rw) or copy it to a writable folder"
+        )
+    folder = path.resolve().parent
+    if folder.is_dir() and not os.access(folder, os.W_OK | os.X_OK):
+        raise StoreError(
+            f"store {path}: its folder {folder} is not writable for this user; SQLite needs to "
+            "create the -wal and -shm files next to the store: use a writable folder"
+        )
 
 
 _COLUMNS = "design_hash, design, outputs, status, error, wall_time, worker, calls, seed"

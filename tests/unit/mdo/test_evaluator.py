@@ -51,7 +51,8 @@ def test_pool_matches_serial_and_isolates_a_design_that_kills_its_worker():
         # the pool still works after the kill
         again = list(pool.run([Task(0, {"a": 0.0, "b": 0.0})]))
         assert again[0][0][1].ok
-    assert par[8].error == DIED  # design 4, group t1
+    assert par[8].error.startswith(DIED)  # design 4, group t1
+    assert par[8].calls == 2  # run twice, one discipline call each time
     errors = [r.error for r in par]
     assert "non-finite output" in errors[9]  # the same design's other discipline ran
     assert "induced failure: a too large" in errors[2] and "a too large" in errors[3]
@@ -100,27 +101,18 @@ def test_unpicklable_discipline_is_refused_up_front():
         ProcessPoolEvaluator(Hybrid().build([d]), workers=2)
 
 
-def test_after_a_worker_dies_the_lost_tasks_rerun_in_parallel_not_one_by_one(monkeypatch):
+def test_after_a_worker_dies_only_the_task_it_was_running_is_run_again():
     t1, t2 = toy_disciplines()
     f = Hybrid().build([Wrapped(t1, busy=0.002, kill_above=("b", 0.95)), t2])
     rng = np.random.default_rng(0)
     chosen = [{"a": float(a), "b": float(b)} for a, b in rng.uniform(-1, 0.9, (40, 2))]
     chosen[1] = {"a": 0.0, "b": 0.99}  # kills its worker
-    alone = []
-    isolated = ProcessPoolEvaluator._isolated
-
-    def spy(self, item):
-        alone.append(item[0])
-        return isolated(self, item)
-
-    monkeypatch.setattr(ProcessPoolEvaluator, "_isolated", spy)
     with ProcessPoolEvaluator(f, workers=2) as pool:  # chunks of 10 tasks
         par = run_all(pool, f, chosen)
-    assert par[2].error == DIED  # the killer's t1 task, confirmed alone
+    assert par[2].error.startswith(DIED)  # the killer's t1 task, run twice
+    assert "killed" not in par[2].error and "exit code 17" in par[2].error
     assert [r.ok for r in par].count(False) == 1
-    assert 2 in alone
-    # only tasks caught in repeated breakdowns run alone (at most one per slot in flight),
-    # not every task of the lost chunks
-    assert len(alone) <= 2 * pool.workers
+    # the worker is charged exactly: one re-run (the killer), two workers replaced
+    assert pool.reruns == 1 and pool.restarts == 2
     ser = run_all(SerialEvaluator(f), f, chosen[:1] + chosen[2:])
     assert [r.outputs for r in ser] == [r.outputs for r in par[:2] + par[4:]]
