@@ -7,6 +7,7 @@ that it can evaluate each generation as a parallel batch and checkpoint after it
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -124,8 +125,38 @@ def make_algorithm(name: str, options: Mapping[str, object], seed: int, populati
     except (TypeError, ValueError) as exc:
         if "unknown global algorithm" in str(exc):
             raise
-        raise ValueError(f"optimizer {name!r}: invalid options {opts}: {exc}") from exc
+        raise ValueError(
+            f"optimizer {name!r}: invalid options {opts}: {pygmo_reason(exc, opts)}"
+        ) from exc
     return pg.algorithm(uda)
+
+
+def pygmo_reason(exc: BaseException, options: Mapping[str, object] | None = None) -> str:
+    """The one line of a pygmo (or pybind11) error that says what is wrong.
+
+    pagmo's messages start with a blank line and the C++ source location; the reason is the
+    ``what:`` line. pybind11's "incompatible constructor arguments" lists the signatures:
+    reduced to the options that are unknown or of the wrong type, and the accepted ones.
+    """
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    what = [line[len("what:") :].strip() for line in lines if line.startswith("what:")]
+    if what:
+        return what[0]
+    if "incompatible" in str(exc) and "arguments" in str(exc):
+        accepted: dict[str, str] = {}
+        for line in lines:
+            for key, kind in re.findall(r"(\w+): typing\.Supports(\w+)", line):
+                accepted.setdefault(key, kind.lower())
+            for key, kind in re.findall(r"(\w+): (str|bool|int|float)\b", line):
+                accepted.setdefault(key, kind)
+        for reserved in _RESERVED:
+            accepted.pop(reserved, None)
+        unknown = sorted(k for k in options or {} if k not in accepted)
+        allowed = ", ".join(f"{k} ({t})" for k, t in accepted.items())
+        if unknown:
+            return f"unknown option(s) {unknown}; accepted: {allowed}"
+        return f"an option has the wrong type; accepted: {allowed}"
+    return lines[-1] if lines else type(exc).__name__
 
 
 class _Dummy:
@@ -151,11 +182,9 @@ def check_runs(optimizer: Optimizer, dimension: int, nobj: int) -> None:
     try:
         algo.evolve(pop)
     except (ValueError, RuntimeError) as exc:
-        msg = str(exc).strip().splitlines()
-        what = next((m for m in msg if m.startswith("what:")), msg[-1] if msg else str(exc))
         raise ValueError(
             f"optimizer {optimizer.name!r} cannot run with population={optimizer.population}, "
-            f"{dimension} variables, {nobj} objective(s): {what}"
+            f"{dimension} variables, {nobj} objective(s): {pygmo_reason(exc)}"
         ) from exc
 
 

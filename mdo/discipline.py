@@ -148,6 +148,13 @@ def configuration_text(discipline: object) -> str:
     return name
 
 
+def _is_number(value: object) -> bool:
+    """A real number (Python or numpy scalar, or a 0-d numeric array), not a bool or string."""
+    if isinstance(value, np.ndarray):
+        return value.ndim == 0 and value.dtype.kind in "iuf"
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
 def check_outputs(
     discipline: Discipline, inputs: Mapping[str, float], outputs: Mapping[str, float]
 ) -> dict[str, float]:
@@ -156,7 +163,14 @@ def check_outputs(
     for key in outputs_of(discipline):
         if key not in outputs:
             raise AnalysisError(inputs, f"discipline {discipline.name!r} returned no {key!r}")
-        value = float(outputs[key])
+        raw = outputs[key]
+        if not _is_number(raw):
+            raise AnalysisError(
+                inputs,
+                f"discipline {discipline.name!r}: output {key!r} must be a real number, got "
+                f"{type(raw).__name__} {raw!r}",
+            )
+        value = float(raw)
         if not math.isfinite(value):
             raise AnalysisError(
                 inputs, f"discipline {discipline.name!r}: non-finite output {key}={value}"

@@ -8,6 +8,7 @@ chunk of work is written to the store at once, so an interruption loses only wor
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -16,6 +17,18 @@ from railmdo.mdo.formulations import Formulation, TaskResult
 from railmdo.mdo.store import Evaluation, EvaluationStore, design_hash
 
 FAILURE_POLICIES = ("penalty", "raise")
+_TIMEOUT = re.compile(r"timeout after ([0-9.eE+-]+) s$")
+
+
+def timed_out_under(error: str) -> float | None:
+    """The longest limit a failure timed out under, if every part of it is a timeout."""
+    limits = []
+    for part in error.split("; "):
+        m = _TIMEOUT.search(part)
+        if m is None:
+            return None
+        limits.append(float(m.group(1)))
+    return max(limits) if limits else None
 
 
 class DesignFailedError(RuntimeError):
@@ -54,6 +67,10 @@ class DesignEvaluator:
         Study seed, recorded with each new row.
     on_failure
         "penalty" (record and go on) or "raise" (record, then raise DesignFailedError).
+    timeout
+        The time limit the evaluator applies (None: none). A stored failure that is only a
+        timeout under a shorter limit is evaluated again (and its row replaced): a timeout
+        says how long a run waited, not what the design is.
     """
 
     def __init__(
@@ -65,6 +82,7 @@ class DesignEvaluator:
         model: str = "",
         seed: int | None = None,
         on_failure: str = "penalty",
+        timeout: float | None = None,
     ):
         if on_failure not in FAILURE_POLICIES:
             raise ValueError(f"on_failure: must be one of {FAILURE_POLICIES}, got {on_failure!r}")
@@ -75,6 +93,7 @@ class DesignEvaluator:
         self.model = model
         self.seed = seed
         self.on_failure = on_failure
+        self.timeout = timeout
         self.cache: dict[str, Evaluation] = {}
         self.counters = Counters()
 
@@ -94,6 +113,8 @@ class DesignEvaluator:
         if missing and self.store is not None:
             found = self.store.get_many(self.model, list(missing))
             for h, e in found.items():
+                if not e.ok and self._retry(e):
+                    continue
                 self.cache[h] = e
                 del missing[h]
                 self.counters.store_hits += 1
@@ -105,6 +126,10 @@ class DesignEvaluator:
                 if not e.ok:
                     raise DesignFailedError(e)
         return out
+
+    def _retry(self, e: Evaluation) -> bool:
+        limit = timed_out_under(e.error)
+        return limit is not None and (self.timeout is None or self.timeout > limit)
 
     def _compute(self, missing: dict[str, dict[str, float]]) -> None:
         f = self.formulation

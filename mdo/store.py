@@ -283,12 +283,7 @@ class EvaluationStore:
         with self._guard("writing evaluations"):
             self._db.execute("BEGIN IMMEDIATE")
             try:
-                self._db.executemany(
-                    "INSERT OR IGNORE INTO evaluations (model_hash, design_hash, design, "
-                    "outputs, status, error, wall_time, worker, calls, seed, created) "
-                    "VALUES (?,?,?,?,?,?,?,?,?,?,?)",
-                    rows,
-                )
+                self._db.executemany(_INSERT, rows)
                 self._db.execute("COMMIT")
             except BaseException:
                 self._rollback()
@@ -357,6 +352,15 @@ def _check_path(path: Path) -> None:
             "create the -wal and -shm files next to the store: use a writable folder"
         )
 
+
+# a row is never overwritten, except a failure that was only a timeout (see runner.py)
+_INSERT = """INSERT INTO evaluations (model_hash, design_hash, design, outputs, status, error,
+    wall_time, worker, calls, seed, created) VALUES (?,?,?,?,?,?,?,?,?,?,?)
+    ON CONFLICT (model_hash, design_hash) DO UPDATE SET design = excluded.design,
+        outputs = excluded.outputs, status = excluded.status, error = excluded.error,
+        wall_time = excluded.wall_time, worker = excluded.worker, calls = excluded.calls,
+        seed = excluded.seed, created = excluded.created
+    WHERE evaluations.status = 'failed' AND evaluations.error LIKE '%timeout after %'"""
 
 _COLUMNS = "design_hash, design, outputs, status, error, wall_time, worker, calls, seed"
 

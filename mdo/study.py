@@ -10,24 +10,51 @@ Example
 
 ``run()`` starts from generation 0 (evaluations already in the store are still read back, not
 recomputed). ``resume()`` continues from the last checkpoint (written atomically after every
-generation) and ends with exactly the result of an uninterrupted run with the same seed.
+generation) and ends with exactly the result of an uninterrupted run with the same seed; it
+refuses a checkpoint written with other settings, naming each setting that changed.
+
+While it runs a study holds its checkpoint (``<checkpoint>.lock``): a second study on the same
+checkpoint is refused; studies may share a store. Ctrl-C (SIGINT) stops a study within
+seconds, keeping the last checkpoint and every evaluation completed, and raises
+:class:`StudyInterrupted` saying how to resume; a second Ctrl-C ends the process at once.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import signal
 import sys
+import threading
 import uuid
 from collections.abc import Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
 
 import numpy as np
 from railmdo.mdo.algorithms import Optimizer, check_runs, make_algorithm, slsqp
-from railmdo.mdo.checkpoint import load_checkpoint, remove_checkpoint, save_checkpoint
-from railmdo.mdo.discipline import Discipline, is_int
-from railmdo.mdo.evaluator import ProcessPoolEvaluator, SerialEvaluator, make_evaluator
+from railmdo.mdo.checkpoint import (
+    CheckpointError,
+    CheckpointLock,
+    load_checkpoint,
+    remove_checkpoint,
+    save_checkpoint,
+)
+from railmdo.mdo.discipline import (
+    Discipline,
+    configuration_text,
+    inputs_of,
+    is_int,
+    outputs_of,
+)
+from railmdo.mdo.evaluator import (
+    ProcessPoolEvaluator,
+    SerialEvaluator,
+    check_timeout,
+    make_evaluator,
+)
 from railmdo.mdo.formulations import IDF, AllInOne, CoupledGroup, Formulation, Hybrid
 from railmdo.mdo.islands import Migration, make_topology, migrate
 from railmdo.mdo.problem import (
@@ -43,6 +70,16 @@ from railmdo.mdo.runner import FAILURE_POLICIES, DesignEvaluator
 from railmdo.mdo.scalarization import Penalty, Utility, WeightedSum, check_nominal
 from railmdo.mdo.store import Evaluation, EvaluationStore, model_hash
 from railmdo.mdo.variables import DesignVariable, check_unique
+
+DEFAULT_TIMEOUT = 600.0  # seconds per evaluation task
+
+
+class CheckpointMismatchError(CheckpointError, ValueError):
+    """``resume()`` met a checkpoint written with other settings (the message lists them)."""
+
+
+class StudyInterrupted(KeyboardInterrupt):
+    """A study stopped by Ctrl-C (SIGINT); the message says what was kept and how to resume."""
 
 
 @dataclass
@@ -91,6 +128,14 @@ class Study:
         Stream for progress output; None for silence (default: stderr).
     feasibility_tol
         Tolerance on constraints when deciding feasibility.
+    timeout
+        Seconds one evaluation task (one discipline group at one design) may take, default
+        600; ``None``: no limit. A task past it is recorded as failed with the reason
+        "timeout after N s" (stored like any failure, but a later run with a longer limit
+        evaluates it again). With ``workers > 1`` its worker process is killed and replaced; with
+        ``workers = 1`` a ``SIGALRM`` timer interrupts the discipline's Python code (a call
+        stuck in compiled code is interrupted when it returns to Python; use
+        ``workers >= 2`` for a hard limit), in the main thread only.
     """
 
     disciplines: Sequence[Discipline]
@@ -111,6 +156,7 @@ class Study:
     chunksize: int | None = None
     progress: TextIO | None = sys.stderr
     feasibility_tol: float = 1e-6
+    timeout: float | None = DEFAULT_TIMEOUT
 
     # -- validation ------------------------------------------------------------------------
     def validate(self) -> tuple[Formulation, Utility]:
@@ -141,6 +187,17 @@ class Study:
             isinstance(tol, (int, float)) and not isinstance(tol, bool) and 0 <= tol < math.inf
         ):
             raise ValueError(f"feasibility_tol: must be a finite number >= 0, got {tol!r}")
+        check_timeout(self.timeout, "timeout")
+        for name in ("store", "checkpoint"):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, (str, Path)):
+                raise TypeError(f"{name}: must be a file path (str or Path), got {value!r}")
+            if value is not None and str(value).strip() == "":
+                memory = " (or ':memory:' for no persistence)" if name == "store" else ""
+                raise ValueError(
+                    f"{name}: an empty path is not a file name; give a file such as "
+                    f"'study.db'{memory}"
+                )
         form = self.formulation.build(self.disciplines)
         vnames = {v.name for v in self.variables}
         clash = sorted(vnames & {c.name for c in form.couplings})
@@ -174,14 +231,17 @@ class Study:
                 "at least 2 criteria"
             )
         check_runs(self.optimizer, len(self.variables) + len(form.couplings), nobj)
+        files = [("checkpoint", self.checkpoint)]
         if str(self.store) != ":memory:":
-            parent = Path(self.store).resolve().parent
+            files.insert(0, ("store", self.store))
+        for name, value in files:
+            if value is None:
+                continue
+            if Path(value).is_dir():
+                raise ValueError(f"{name}: {value} is a folder; give a file name inside it")
+            parent = Path(value).resolve().parent
             if not parent.is_dir():
-                raise ValueError(f"store: folder {parent} does not exist")
-        if self.checkpoint is not None:
-            parent = Path(self.checkpoint).resolve().parent
-            if not parent.is_dir():
-                raise ValueError(f"checkpoint: folder {parent} does not exist")
+                raise ValueError(f"{name}: folder {parent} does not exist")
         return form, utility
 
     @property
@@ -202,6 +262,46 @@ class Study:
         return _Run(self, resume=True).execute()
 
 
+class _Interrupt:
+    hit = False
+
+
+@contextmanager
+def _interrupts(stream: TextIO | None):
+    """First Ctrl-C: a KeyboardInterrupt the study turns into a clean stop; second: exit now.
+
+    Installed only in the main thread and only over Python's default SIGINT handler (a host
+    with its own, e.g. a notebook, keeps it: its KeyboardInterrupt stops the study the same).
+    """
+    flag = _Interrupt()
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        yield flag
+        return
+
+    def first(signum, frame):
+        flag.hit = True
+        # the kernel's default action: a second Ctrl-C ends the process at once, even while
+        # this one is being handled (the workers die with it)
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        out = stream if stream is not None else sys.stderr
+        out.write("\ninterrupted: stopping the study (Ctrl-C again to stop at once)\n")
+        out.flush()
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, first)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def _short(text: str, limit: int = 160) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 class _Run:
     """One execution of a study (holds the per-run resources)."""
 
@@ -218,19 +318,62 @@ class _Run:
         self.x0 = np.array([v.nominal for v in allvars])
         self.model = model_hash(study.model_version, self.form.signature(), ",".join(self.names))
         self.nobj = len(utility.criteria) if self.opt.multiobjective else 1
-        self.fingerprint = "|".join(
-            [
-                self.model,
-                repr(self.opt),
-                repr(study.migration),
-                str(study.seed),
-                repr(utility),
-                repr(study.penalty),
-                str(study.include_nominal),
-                repr(study.feasibility_tol),
-                repr(None if study.nominal is None else sorted(study.nominal.items())),
-            ]
-        )
+        self.settings = self.meaning(utility)
+
+    def meaning(self, utility: Utility) -> dict[str, str]:
+        """Every setting that changes what the study computes, by name (for ``resume()``)."""
+        s = self.study
+        out = {"model_version": repr(s.model_version), "formulation": repr(self.form.name)}
+        for g in self.form.groups:
+            members = getattr(g, "disciplines", (g,))
+            if hasattr(g, "tol"):
+                out[f"group {g.name}"] = (
+                    f"disciplines={[d.name for d in members]}, tol={g.tol!r}, "
+                    f"max_iter={g.max_iter!r}, initial={g.initial!r}"
+                )
+            for d in members:
+                out[f"discipline {d.name}"] = (
+                    f"inputs={inputs_of(d)}, outputs={outputs_of(d)}, "
+                    f"version={getattr(d, 'version', '')!r}, config={configuration_text(d)}"
+                )
+        out["variables"] = repr([v.name for v in s.variables])
+        out["couplings"] = repr([c.name for c in self.form.couplings])
+        for kind, variables in (("variables", s.variables), ("couplings", self.form.couplings)):
+            for v in variables:
+                for f in dataclasses.fields(v):
+                    if f.name != "name":
+                        out[f"{kind}[{v.name!r}].{f.name}"] = repr(getattr(v, f.name))
+        for prefix, obj in (
+            ("optimizer", s.optimizer),
+            ("migration", s.migration),
+            ("penalty", s.penalty),
+        ):
+            for f in dataclasses.fields(obj):
+                value = getattr(obj, f.name)
+                if isinstance(value, Mapping):
+                    value = dict(sorted(value.items()))
+                out[f"{prefix}.{f.name}"] = repr(value)
+        out["seed"] = repr(s.seed)
+        out["utility"] = repr(utility)
+        out["include_nominal"] = repr(s.include_nominal)
+        out["feasibility_tol"] = repr(s.feasibility_tol)
+        out["nominal"] = repr(None if s.nominal is None else dict(sorted(s.nominal.items())))
+        return out
+
+    def check_same_study(self, ckpt: Path, saved: dict[str, str]) -> None:
+        """Refuse to resume a checkpoint written with other settings, naming every one."""
+        changed = []
+        for key in list(saved) + [k for k in self.settings if k not in saved]:
+            old, new = saved.get(key, "(absent)"), self.settings.get(key, "(absent)")
+            if old != new:
+                changed.append(f"{key}: {_short(old)} in the checkpoint, now {_short(new)}")
+        if changed:
+            raise CheckpointMismatchError(
+                f"checkpoint {ckpt} belongs to a different study configuration, so resuming "
+                "would mix two studies; changed: " + "; ".join(changed) + ". Restore these "
+                "settings to resume, or call run() to start afresh (evaluations in the store "
+                "are read back), or give checkpoint= another file"
+            )
 
     # -- helpers ---------------------------------------------------------------------------
     def score(self, e: Evaluation) -> float:
@@ -315,9 +458,19 @@ class _Run:
         s = self.study
         mda = Formulation("nominal_mda", (CoupledGroup("nominal", tuple(s.disciplines)),))
         names = [v.name for v in s.variables]
-        evaluator = SerialEvaluator(mda) if s.workers == 1 else ProcessPoolEvaluator(mda, 1)
+        evaluator = (
+            SerialEvaluator(mda, s.timeout)
+            if s.workers == 1
+            else ProcessPoolEvaluator(mda, 1, timeout=s.timeout)
+        )
         runner = DesignEvaluator(
-            mda, names, evaluator, self.store, model_hash(self.model, mda.signature()), s.seed
+            mda,
+            names,
+            evaluator,
+            self.store,
+            model_hash(self.model, mda.signature()),
+            s.seed,
+            timeout=s.timeout,
         )
         try:
             e = runner.evaluate([{v.name: v.nominal for v in s.variables}])[0]
@@ -330,18 +483,70 @@ class _Run:
     def execute(self) -> StudyResult:
         s = self.study
         ckpt = s.checkpoint_path
-        state = load_checkpoint(ckpt) if (self.resume and ckpt is not None) else None
-        if state is not None and state["fingerprint"] != self.fingerprint:
-            raise ValueError(
-                f"checkpoint {ckpt} belongs to a different study configuration; "
-                "use run() to start afresh or point checkpoint= elsewhere"
+        self.saved_generation: int | None = None
+        self.runner = None
+        lock = CheckpointLock(ckpt).acquire() if ckpt is not None else None
+        try:
+            if lock is not None and lock.stale and s.progress is not None:
+                s.progress.write(
+                    f"taking over the stale lock of checkpoint {ckpt} ({lock.stale}: that "
+                    "study is no longer running)\n"
+                )
+            with _interrupts(s.progress) as interrupt:
+                try:
+                    return self.execute_locked(ckpt)
+                except BaseException as exc:
+                    if not (interrupt.hit or isinstance(exc, KeyboardInterrupt)):
+                        raise
+                    text = self.interrupted(ckpt)
+                    if s.progress is not None:
+                        s.progress.write(text + "\n")
+                        s.progress.flush()
+                    raise StudyInterrupted(text) from None
+        finally:
+            if lock is not None:
+                lock.release()
+
+    def interrupted(self, ckpt: Path | None) -> str:
+        """What an interrupted study kept, and how to continue."""
+        computed = self.runner.counters.computed if self.runner is not None else 0
+        kept = f"every evaluation completed is kept in the store ({computed} computed in this run)"
+        if ckpt is None:
+            return f"study interrupted: {kept}; there is no checkpoint (store ':memory:')"
+        if self.saved_generation is None:
+            return (
+                f"study interrupted before its first checkpoint: {kept}; run() or resume() "
+                "again reads them back"
             )
+        return (
+            f"study interrupted: the checkpoint {ckpt} holds generation {self.saved_generation}"
+            f"/{self.opt.generations} and {kept}; call resume() with the same settings to "
+            "continue from there"
+        )
+
+    def execute_locked(self, ckpt: Path | None) -> StudyResult:
+        s = self.study
+        state = load_checkpoint(ckpt) if (self.resume and ckpt is not None) else None
+        if state is not None:
+            self.check_same_study(ckpt, state.get("settings", {}))
+            self.saved_generation = state["generation"]
         if not self.resume and ckpt is not None:
             remove_checkpoint(ckpt)
         self.store = EvaluationStore(s.store)
-        evaluator = make_evaluator(self.form, s.workers, s.chunksize)
+        try:
+            evaluator = make_evaluator(self.form, s.workers, s.chunksize, s.timeout)
+        except BaseException:
+            self.store.close()
+            raise
         self.runner = DesignEvaluator(
-            self.form, self.names, evaluator, self.store, self.model, s.seed, s.on_failure
+            self.form,
+            self.names,
+            evaluator,
+            self.store,
+            self.model,
+            s.seed,
+            s.on_failure,
+            timeout=s.timeout,
         )
         self.touched: dict[str, dict[str, float]] = {}  # design hash -> design, in order
         self.nominal_evaluation: Evaluation | None = None
@@ -444,10 +649,11 @@ class _Run:
     def save(self, ckpt, pairs, g, history, nominal) -> None:
         if ckpt is None:
             return
+        self.saved_generation = g
         save_checkpoint(
             ckpt,
             {
-                "fingerprint": self.fingerprint,
+                "settings": self.settings,
                 "key": self.table.key,
                 "generation": g,
                 "islands": pairs,

@@ -28,6 +28,15 @@ def busy_wait(seconds: float) -> None:
             acc += math.sqrt(i + acc % 7.0)
 
 
+def hang() -> None:
+    """Sleep forever, ignoring Ctrl-C (``KeyboardInterrupt``) like a badly behaved code."""
+    while True:
+        try:
+            time.sleep(0.05)
+        except KeyboardInterrupt:
+            pass
+
+
 @dataclass(frozen=True)
 class Wrapped:
     """Wrap a discipline: optional busy CPU time, a log line per call, induced failures.
@@ -40,9 +49,10 @@ class Wrapped:
         CPU seconds burnt per call.
     log_path
         If given, a JSON line with the inputs and the pid is appended per call.
-    fail_above, kill_above, nan_above, exit_above
+    fail_above, kill_above, nan_above, exit_above, hang_above
         ``(input name, threshold)``: above the threshold the call raises AnalysisError,
-        kills its own process (``os._exit``), returns NaN outputs, or calls ``sys.exit(3)``.
+        kills its own process (``os._exit``), returns NaN outputs, calls ``sys.exit(3)``, or
+        hangs forever, swallowing ``KeyboardInterrupt`` (a code that ignores Ctrl-C).
     hold
         ``(folder, n)``, needs ``log_path``: every call after the ``n``-th logged one creates
         ``folder/held`` and waits until ``folder/release`` exists (a barrier for tests that
@@ -56,6 +66,7 @@ class Wrapped:
     kill_above: tuple[str, float] | None = None
     nan_above: tuple[str, float] | None = None
     exit_above: tuple[str, float] | None = None
+    hang_above: tuple[str, float] | None = None
     hold: tuple[str, int] | None = None
 
     @property
@@ -94,7 +105,8 @@ class Wrapped:
         """
         return (
             f"{configuration_text(self.inner)};fail={self.fail_above};"
-            f"kill={self.kill_above};nan={self.nan_above};exit={self.exit_above}"
+            f"kill={self.kill_above};nan={self.nan_above};exit={self.exit_above};"
+            f"hang={self.hang_above}"
         )
 
     def evaluate(self, inputs: Mapping[str, float]) -> Mapping[str, float]:
@@ -111,6 +123,8 @@ class Wrapped:
             os._exit(17)
         if self.exit_above and inputs[self.exit_above[0]] > self.exit_above[1]:
             sys.exit(3)
+        if self.hang_above and inputs[self.hang_above[0]] > self.hang_above[1]:
+            hang()
         if self.fail_above and inputs[self.fail_above[0]] > self.fail_above[1]:
             raise AnalysisError(inputs, f"induced failure: {self.fail_above[0]} too large")
         out = dict(self.inner.evaluate(inputs))
