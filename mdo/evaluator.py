@@ -28,6 +28,7 @@ to Python), and is enforced only when the study runs in the main thread.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import ctypes
 import math
@@ -39,6 +40,7 @@ import sys
 import threading
 import time
 import traceback
+import weakref
 from collections import deque
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -244,7 +246,8 @@ class _Worker:
             target=_worker_main,
             args=(child_end, payload, os.getpid(), main),
             name="railmdo-worker",
-            daemon=True,
+            # not daemonic, so that a discipline may start processes of its own; pools left
+            # open at exit are closed by _close_all (atexit)
         )
         with _sigint_ignored():
             self.process.start()
@@ -276,13 +279,6 @@ class _Worker:
                 os.kill(self.pid, signal.SIGKILL)
         self.process.join(5)
         self.conn.close()
-
-    def stop(self) -> None:
-        """Ask an idle worker to exit; kill it if it does not within a second."""
-        with contextlib.suppress(OSError, ValueError):
-            self.conn.send(None)
-        self.process.join(1)
-        self.kill()
 
 
 class ProcessPoolEvaluator:
@@ -339,6 +335,7 @@ class ProcessPoolEvaluator:
         self._ctx = multiprocessing.get_context("spawn")
         self._pool: list[_Worker] = []
         self._start_failures = 0
+        _OPEN.add(self)
 
     # -- workers -------------------------------------------------------------------------
     def _fill(self) -> None:
@@ -483,12 +480,19 @@ class ProcessPoolEvaluator:
         return results
 
     def close(self) -> None:
+        """Stop the workers: idle ones are asked to exit (1 s grace), busy ones are killed."""
         pool, self._pool = self._pool, []
         for w in pool:
-            if w.chunk is None and w.process.is_alive():
-                w.stop()
+            if w.chunk is None:
+                with contextlib.suppress(OSError, ValueError):
+                    w.conn.send(None)
             else:
-                w.kill()
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(w.pid, signal.SIGKILL)
+        grace = time.monotonic() + 1.0
+        for w in pool:
+            w.process.join(max(0.0, grace - time.monotonic()))
+            w.kill()
 
     def __enter__(self):
         return self
@@ -499,6 +503,16 @@ class ProcessPoolEvaluator:
     def __del__(self):  # a pool dropped without close(): do not leave workers behind
         with contextlib.suppress(Exception):
             self.close()
+
+
+_OPEN: weakref.WeakSet[ProcessPoolEvaluator] = weakref.WeakSet()
+
+
+@atexit.register
+def _close_all() -> None:  # runs before multiprocessing joins its children at exit
+    for pool in list(_OPEN):
+        with contextlib.suppress(Exception):
+            pool.close()
 
 
 def make_evaluator(
