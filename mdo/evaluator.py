@@ -7,14 +7,16 @@ The :class:`BatchEvaluator` protocol is the extension point for other executors 
 setting of the evaluator (``timeout=`` of the two evaluators here), not of the protocol.
 
 :class:`ProcessPoolEvaluator` runs its own spawned worker processes, one pipe each, and hands
-each worker one chunk of tasks at a time; a worker reports every task as it finishes it, so the
-driver always knows which task each worker is running and since when. Hence:
+each worker one chunk of tasks at a time and gets the chunk's results back in one message;
+meanwhile the worker writes the position and start time of the task it runs into a small
+shared-memory slot, so the driver knows which task each worker is running, and since when,
+without a message per task. Hence:
 
 - a task that runs past ``timeout`` is recorded as failed ("timeout after N s") and its worker
   is killed and replaced; the rest of its chunk runs elsewhere;
 - a worker that dies (segfault, out of memory, ``os._exit``, kill) is charged to exactly the
-  task it was running: that task is run once more (``retries``) and recorded as failed if its
-  worker dies again; nothing else is re-run;
+  task it was running: that task is run once more, alone (``retries``), and recorded as failed
+  if its worker dies again; the other tasks of the chunk run elsewhere;
 - workers ignore SIGINT (Ctrl-C is the driver's business: no worker tracebacks), and they exit
   when their driver is gone, however it went (``kill -9`` included): on Linux the kernel kills
   them (``PR_SET_PDEATHSIG``), elsewhere a watchdog thread in each worker sees that its
@@ -180,7 +182,9 @@ def _die_with_parent(parent: int, pdeathsig: bool) -> None:
     threading.Thread(target=watch, name="railmdo-watchdog", daemon=True).start()
 
 
-def _worker_main(conn, payload: bytes, parent: int, pdeathsig: bool) -> None:
+def _worker_main(conn, state, payload: bytes, parent: int, pdeathsig: bool) -> None:
+    """Run chunks; ``state`` (shared memory) = [position in the chunk of the running task or
+    -1, its monotonic start time], read by the driver without any message."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the driver
     _die_with_parent(parent, pdeathsig)
     try:
@@ -196,19 +200,31 @@ def _worker_main(conn, payload: bytes, parent: int, pdeathsig: bool) -> None:
             return
         if chunk is None:
             return
-        for i, g, inputs in chunk:
-            result = formulation.run_group(g, inputs)
-            try:
-                conn.send(("done", i, result))
-            except (EOFError, OSError):
-                return
-            except Exception as exc:  # the outputs cannot be pickled back
-                bad = TaskResult(None, f"{type(exc).__name__}: {exc}", result.calls, 0.0, _me())
-                conn.send(("done", i, bad))
+        results = []
+        for position, (i, g, inputs) in enumerate(chunk):
+            state[1] = time.monotonic()  # the start first: the position makes it valid
+            state[0] = position
+            results.append((i, formulation.run_group(g, inputs)))
+            state[0] = -1
+        try:
+            conn.send(("done", results))
+        except (EOFError, OSError):
+            return
+        except Exception:  # some outputs cannot be pickled back: fail those designs only
+            conn.send(("done", [_sendable(i, r) for i, r in results]))
+
+
+def _sendable(i: int, r: TaskResult) -> tuple[int, TaskResult]:
+    try:
+        pickle.dumps(r)
+    except Exception as exc:
+        return (i, TaskResult(None, f"{type(exc).__name__}: {exc}", r.calls, r.wall_time, _me()))
+    return (i, r)
 
 
 # -- driver side -----------------------------------------------------------------------------
 DIED = "worker process died while evaluating this design"
+POLL = 0.1  # seconds: how soon to look again at a worker whose task has not started yet
 START_FAILURES = 3  # workers dying before they are ready, in a row, before giving up
 
 
@@ -237,14 +253,15 @@ def _how(exitcode: int | None) -> str:
 
 
 class _Worker:
-    """One worker process, its pipe, and the chunk it is running."""
+    """One worker process, its pipe, its shared "running task" slot and its chunk."""
 
     def __init__(self, ctx, payload: bytes):
         parent_end, child_end = ctx.Pipe(duplex=True)
+        self.state = ctx.RawArray("d", [-1.0, 0.0])
         main = threading.current_thread() is threading.main_thread()
         self.process = ctx.Process(
             target=_worker_main,
-            args=(child_end, payload, os.getpid(), main),
+            args=(child_end, self.state, payload, os.getpid(), main),
             name="railmdo-worker",
             # not daemonic, so that a discipline may start processes of its own; pools left
             # open at exit are closed by _close_all (atexit)
@@ -256,22 +273,18 @@ class _Worker:
         self.pid = self.process.pid
         self.ready = False
         self.chunk: list | None = None
-        self.position = 0  # index in chunk of the task running now
-        self.started: float | None = None  # monotonic start of that task (once ready)
-        self.results: list[tuple[int, TaskResult]] = []
 
     def assign(self, chunk: list) -> None:
-        self.chunk, self.position, self.results = chunk, 0, []
-        self.started = time.monotonic() if self.ready else None
+        self.chunk = chunk
         self.conn.send(chunk)
 
-    @property
-    def current(self):
-        return self.chunk[self.position]
-
-    def rest(self) -> list:
-        """Tasks of the chunk not started yet."""
-        return self.chunk[self.position + 1 :]
+    def running(self) -> tuple[int, float] | None:
+        """(position in the chunk, monotonic start) of the task running now, if any."""
+        for _ in range(3):  # the worker writes the start, then the position: re-read if torn
+            position, start = self.state[0], self.state[1]
+            if self.state[0] == position:
+                break
+        return None if position < 0 or self.chunk is None else (int(position), start)
 
     def kill(self) -> None:
         if self.process.is_alive():
@@ -357,7 +370,7 @@ class ProcessPoolEvaluator:
                     self._died(w, deque(), {})
 
     def _drain(self, w: _Worker) -> tuple[list[tuple[int, TaskResult]], bool]:
-        """Read what ``w`` has sent: (finished chunk results or [], whether ``w`` died)."""
+        """Read what ``w`` has sent: (its finished chunk's results or [], whether it died)."""
         done: list[tuple[int, TaskResult]] = []
         while True:
             try:
@@ -366,21 +379,15 @@ class ProcessPoolEvaluator:
                 msg = w.conn.recv()
             except (EOFError, OSError):
                 return done, True
-            kind = msg[0]
-            if kind == "ready":
+            if msg[0] == "ready":
                 w.ready = True
                 self._start_failures = 0
-                if w.chunk is not None:
-                    w.started = time.monotonic()
-            elif kind == "error":
+            elif msg[0] == "error":
                 self.close()
                 raise RuntimeError(f"a worker process could not load the formulation:\n{msg[1]}")
-            else:  # "done"
-                w.results.append((msg[1], msg[2]))
-                w.position += 1
-                w.started = time.monotonic()
-                if w.position == len(w.chunk):
-                    done, w.chunk, w.results = done + w.results, None, []
+            else:  # "done": the whole chunk
+                done += msg[1]
+                w.chunk = None
 
     # -- batches -------------------------------------------------------------------------
     def run(self, tasks: Sequence[Task]) -> Iterator[list[tuple[int, TaskResult]]]:
@@ -420,35 +427,48 @@ class ProcessPoolEvaluator:
         if self.timeout is None:
             return None
         now = time.monotonic()
-        left = [w.started + self.timeout - now for w in busy if w.started is not None]
+        running = [w.running() for w in busy]
+        # a worker between two tasks (or still starting) has no deadline yet: look again soon
+        left = [POLL if r is None else r[1] + self.timeout - now for r in running]
         return max(0.0, min(left)) if left else None
 
     def _overdue(self, w: _Worker) -> bool:
-        return (
-            self.timeout is not None
-            and w.chunk is not None
-            and w.started is not None
-            and time.monotonic() - w.started >= self.timeout
-        )
+        r = w.running() if self.timeout is not None else None
+        return r is not None and time.monotonic() - r[1] >= self.timeout
 
     def _expired(self, w: _Worker, queue: deque) -> list[tuple[int, TaskResult]]:
-        """``w`` ran its task past the timeout: record it, kill and replace the worker."""
-        i = w.current[0]
-        elapsed = time.monotonic() - w.started
-        # at least the discipline call that was running
-        failed = TaskResult(None, timeout_reason(self.timeout), 1, elapsed, f"pid{w.pid}")
-        results = [*w.results, (i, failed)]
-        if w.rest():
-            queue.appendleft(w.rest())
+        """``w`` ran a task past the timeout: kill and replace the worker, record the task."""
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(w.pid, signal.SIGKILL)
+        w.process.join(5)
+        done, _ = self._drain(w)  # it may have finished the chunk just before
+        r = w.running()  # final: the worker is dead
+        if w.chunk is None or r is None or time.monotonic() - r[1] < self.timeout:
+            # it finished in the meantime, or was between tasks: no task is to blame
+            if w.chunk is not None:
+                queue.appendleft(w.chunk)
+            self._replace(w)
+            return done
+        position, start = r
+        item = w.chunk[position]
+        # at least the discipline call that was running is counted
+        failed = TaskResult(
+            None, timeout_reason(self.timeout), 1, time.monotonic() - start, f"pid{w.pid}"
+        )
+        others = w.chunk[:position] + w.chunk[position + 1 :]  # finished ones were not sent
+        if others:
+            queue.appendleft(others)
         self.timeouts += 1
         self._replace(w)
-        return results
+        return [(item[0], failed)]
 
     def _died(self, w: _Worker, queue: deque, deaths: dict) -> list[tuple[int, TaskResult]]:
         """``w`` died: charge the task it was running; its other tasks run elsewhere."""
         w.process.join(5)
-        results = list(w.results)
-        if not w.ready:  # died while starting: not the fault of a task
+        results: list[tuple[int, TaskResult]] = []
+        r = w.running()
+        if not w.ready or (w.chunk is not None and r is None):
+            # died while starting, or between tasks: not the fault of a task
             if w.chunk is not None:
                 queue.appendleft(w.chunk)
             self._start_failures += 1
@@ -456,11 +476,13 @@ class ProcessPoolEvaluator:
                 self._replace(w)
                 self.close()
                 raise RuntimeError(
-                    f"worker processes die while starting ({_how(w.process.exitcode)}, "
-                    f"{START_FAILURES} times in a row)"
+                    f"worker processes die while starting or between tasks "
+                    f"({_how(w.process.exitcode)}, {START_FAILURES} times in a row)"
                 )
         elif w.chunk is not None:
-            item, rest = w.current, w.rest()
+            position = r[0]
+            item = w.chunk[position]
+            others = w.chunk[:position] + w.chunk[position + 1 :]
             deaths[item[0]] = deaths.get(item[0], 0) + 1
             if deaths[item[0]] > self.retries:
                 reason = (
@@ -474,8 +496,8 @@ class ProcessPoolEvaluator:
             else:
                 self.reruns += 1
                 queue.appendleft([item])  # alone, so that a second death is its own
-            if rest:
-                queue.appendleft(rest)
+            if others:
+                queue.appendleft(others)
         self._replace(w)
         return results
 
