@@ -219,36 +219,13 @@ class EvaluationStore:
 
     def _error(self, exc: sqlite3.Error, doing: str) -> StoreError:
         msg = str(exc)
-        low = msg.lower()
-        where = f"store {self.path}"
-        if "not a database" in low or "malformed" in low:
-            advice = (
-                "the file is not an SQLite database, or it is corrupt: move it away and give "
-                "store= another file (a copy may be recoverable with `sqlite3 FILE .recover`)"
-            )
-        elif "readonly" in low or "read-only" in low:
-            advice = (
-                "it is read-only: the study writes every evaluation, so make the file and its "
-                "folder writable, or copy the store to a writable folder"
-            )
-        elif "disk is full" in low or "full" in low:
-            advice = (
-                "free disk space (or give store= a file on another disk), then resume: every "
-                "evaluation committed before is kept"
-            )
-        elif "locked" in low or "busy" in low:
-            advice = (
-                f"another process held it locked for more than {self.timeout:g} s; try again "
-                "when it is idle (and never put a store on NFS)"
-            )
-        elif "unable to open" in low:
-            advice = (
-                "check that the folder exists and that the file and folder are readable and "
-                "writable (SQLite creates -wal and -shm files next to the store)"
-            )
-        else:
-            advice = "check the file (a copy of it may be inspected with any SQLite client)"
-        return StoreError(f"{where}: {doing} failed: {msg}; {advice}")
+        advice = next(
+            (text for words, text in _ADVICE if any(w in msg.lower() for w in words)),
+            "check the file (a copy of it may be inspected with any SQLite client)",
+        )
+        return StoreError(
+            f"store {self.path}: {doing} failed: {msg}; {advice.format(timeout=self.timeout)}"
+        )
 
     def close(self) -> None:
         self._db.close()
@@ -332,6 +309,36 @@ class EvaluationStore:
     def to_pandas(self, model: str | None = None):
         """The evaluations as a pandas DataFrame (needs pandas)."""
         return to_pandas(self.records(model))
+
+
+# what to do, by words of SQLite's message
+_ADVICE = (
+    (
+        ("not a database", "malformed"),
+        "the file is not an SQLite database, or it is corrupt: move it away and give store= "
+        "another file (a copy may be recoverable with `sqlite3 FILE .recover`)",
+    ),
+    (
+        ("readonly", "read-only"),
+        "it is read-only: the study writes every evaluation, so make the file and its folder "
+        "writable, or copy the store to a writable folder",
+    ),
+    (
+        ("full",),
+        "free disk space (or give store= a file on another disk), then resume: every "
+        "evaluation committed before is kept",
+    ),
+    (
+        ("locked", "busy"),
+        "another process held it locked for more than {timeout:g} s; try again when it is "
+        "idle (and never put a store on NFS)",
+    ),
+    (
+        ("unable to open",),
+        "check that the folder exists and that the file and folder are readable and writable "
+        "(SQLite creates -wal and -shm files next to the store)",
+    ),
+)
 
 
 def _check_path(path: Path) -> None:
