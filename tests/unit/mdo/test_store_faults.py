@@ -159,3 +159,36 @@ def test_80_processes_opening_a_new_store_at_once_all_succeed(tmp_path):
             assert c.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
     print(f"\n{failed} of {rounds * n} concurrent opens failed")
     assert failed == 0
+
+
+RESERVER = textwrap.dedent(
+    """
+    import sqlite3, sys, time
+    db = sqlite3.connect(sys.argv[1], isolation_level=None)
+    db.execute("BEGIN IMMEDIATE")  # what another process creating the schema holds
+    print("reserved", flush=True)
+    time.sleep(0.5)
+    db.execute("ROLLBACK")
+    """
+)
+
+
+def test_opening_a_new_store_waits_for_another_process_holding_it():
+    """The deterministic form of the race: SQLite refuses the WAL switch at once (no busy
+    wait) while another process holds a write lock on the new file; it was an error."""
+    folder = Path(tempfile.mkdtemp(prefix="railmdo-wal-"))
+    path = folder / "new.db"
+    other = subprocess.Popen(
+        [sys.executable, "-c", RESERVER, str(path)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert other.stdout.readline().strip() == "reserved"
+        t0 = time.perf_counter()
+        with EvaluationStore(path) as store:
+            assert store.count() == 0
+        assert time.perf_counter() - t0 < 20
+    finally:
+        other.wait(timeout=30)
+        for p in folder.iterdir():
+            p.unlink()
+        folder.rmdir()
