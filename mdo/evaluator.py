@@ -114,36 +114,42 @@ class SerialEvaluator:
         self.restarts = 0
 
     def run(self, tasks: Sequence[Task]) -> Iterator[list[tuple[int, TaskResult]]]:
-        for i, t in enumerate(tasks):
-            yield [(i, self._run(t))]
-
-    def _run(self, t: Task) -> TaskResult:
         timeout = self.timeout
         if (
             timeout is None
             or not hasattr(signal, "setitimer")
             or threading.current_thread() is not threading.main_thread()
         ):
-            return self.formulation.run_group(t.group, t.inputs)
-        armed = [True]
+            for i, t in enumerate(tasks):
+                yield [(i, self.formulation.run_group(t.group, t.inputs))]
+            return
+        armed = [False]  # the handler stays for the batch; only a running task is armed
 
         def expire(signum, frame):
             if armed[0]:
+                armed[0] = False
                 raise EvaluationTimeout(timeout_reason(timeout))
 
         previous = signal.signal(signal.SIGALRM, expire)
-        t0 = time.perf_counter()
         try:
-            signal.setitimer(signal.ITIMER_REAL, timeout)
-            try:
-                result = self.formulation.run_group(t.group, t.inputs)
-                armed[0] = False
-            except EvaluationTimeout as exc:  # fired between two statements of run_group
-                armed[0] = False
-                result = TaskResult(None, str(exc), 1, time.perf_counter() - t0, _me())
+            for i, t in enumerate(tasks):
+                yield [(i, self._timed(t, armed, timeout))]
         finally:
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, previous)
+
+    def _timed(self, t: Task, armed: list[bool], timeout: float) -> TaskResult:
+        t0 = time.perf_counter()
+        try:
+            armed[0] = True
+            signal.setitimer(signal.ITIMER_REAL, timeout)
+            result = self.formulation.run_group(t.group, t.inputs)
+            armed[0] = False
+        except EvaluationTimeout as exc:  # fired between two statements of run_group
+            result = TaskResult(None, str(exc), 1, time.perf_counter() - t0, _me())
+        finally:
+            armed[0] = False
+            signal.setitimer(signal.ITIMER_REAL, 0)
         return result
 
     def close(self) -> None:

@@ -13,7 +13,13 @@ import textwrap
 import time
 from pathlib import Path
 
-from railmdo.mdo.checkpoint import load_checkpoint
+import pytest
+from railmdo.mdo.algorithms import Optimizer
+from railmdo.mdo.checkpoint import CheckpointInUseError, load_checkpoint
+from railmdo.mdo.formulations import Hybrid
+from railmdo.mdo.scalarization import WeightedSum
+from railmdo.mdo.study import Study
+from railmdo.mdo.testing import toy_disciplines, toy_variables
 
 DRIVER = textwrap.dedent(
     """
@@ -156,3 +162,30 @@ def test_workers_exit_when_their_driver_is_killed_with_sigkill(tmp_path):
 
 def test_workers_exit_when_their_driver_is_terminated(tmp_path):
     check_workers_die_with_their_driver(tmp_path, signal.SIGTERM)
+
+
+def test_a_second_study_on_a_running_studys_checkpoint_is_refused(tmp_path):
+    """Both used to write ``<store>.ckpt.tmp``; one died with FileNotFoundError."""
+    proc = start(tmp_path, "run", hold_after=30)
+    wait_for((tmp_path / "barrier" / "held").exists, proc, "the barrier")
+
+    def second(**kw):
+        return Study(
+            toy_disciplines(),
+            toy_variables(),
+            Hybrid(),
+            WeightedSum({"f1": 1.0, "f2": 1.0}),
+            Optimizer("ga", generations=2, population=8),
+            store=str(tmp_path / "s.db"),
+            progress=None,
+            **kw,
+        )
+
+    try:
+        with pytest.raises(CheckpointInUseError, match=f"pid {proc.pid} on host"):
+            second().run()
+        assert second(checkpoint=str(tmp_path / "mine.ckpt")).run().computed > 0  # shared store
+    finally:
+        (tmp_path / "barrier" / "release").touch()
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0 and out.startswith("done 5 "), err
