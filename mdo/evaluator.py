@@ -236,7 +236,11 @@ START_FAILURES = 3  # workers dying before they are ready, in a row, before givi
 
 @contextlib.contextmanager
 def _sigint_ignored():
-    """Start children with SIGINT ignored (inherited through exec: no tracebacks at start)."""
+    """Start children with SIGINT ignored (inherited through exec: no tracebacks at start).
+
+    A Ctrl-C during ``Process.start()`` itself (milliseconds, longer only for a formulation
+    of more than a pipe buffer) is lost for the driver too: press it again.
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
