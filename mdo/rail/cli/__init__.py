@@ -19,9 +19,11 @@ import sys
 from collections.abc import Sequence
 
 from railmdo.adapters import BackendError
+from railmdo.mdo.checkpoint import CheckpointError
 from railmdo.mdo.rail.cli import backends, checks, ride, stability, study, validate
 from railmdo.mdo.rail.cli.common import CliError
 from railmdo.mdo.rail.studyfile import StudyFileError
+from railmdo.mdo.store import StoreError
 from railmdo.vehiclemodels.port import CapabilityError
 from railmdo.vehiclemodels.ride import RideInputError
 from railmdo.vehiclemodels.stability import StabilityInputError
@@ -39,6 +41,8 @@ USER_ERRORS: tuple[type[BaseException], ...] = (
     StudyFileError,
     CapabilityError,  # a backend lacks what the command needs: names it and what it offers
     BackendError,  # unknown name, an entry point that cannot load, an invalid backend
+    StoreError,  # a store that cannot be used: names the file and what to do
+    CheckpointError,  # the same for checkpoints (in use, mismatched, unreadable)
 )
 
 
