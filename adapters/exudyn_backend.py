@@ -97,7 +97,10 @@ class ExudynModel:
 
 
 def build_model(
-    layout: Layout, with_contacts: bool = True, configuration: np.ndarray | None = None
+    layout: Layout,
+    with_contacts: bool = True,
+    configuration: np.ndarray | None = None,
+    with_suspension: bool = True,
 ) -> ExudynModel:
     """Build and assemble the Exudyn system of a layout.
 
@@ -141,7 +144,7 @@ def build_model(
             }
         )
 
-    for e in layout.elements:
+    for e in layout.elements if with_suspension else ():
         mbs.AddObject(
             {
                 "objectType": "ConnectorRigidBodySpringDamper",
@@ -174,6 +177,39 @@ def build_model(
     return model
 
 
+def gravity_stiffness(layout: Layout) -> np.ndarray:
+    """Geometric stiffness of the springs' static loads (the pendulum terms), 42 x 42 in the
+    rigid-body coordinates ``6 body + [x, y, z, roll, pitch, yaw]``.
+
+    Each spring's static load (``Element.preload``) is applied as two vertical forces at its
+    point, up on body_a and down on body_b, on bodies without springs; Exudyn differentiates
+    the loads' generalized forces (system-wide differentiation, which includes loads) at the
+    centred state.
+    """
+    model = build_model(layout, with_contacts=False, with_suspension=False)
+    mbs = model.mbs
+    for e in layout.elements:
+        if e.preload == 0.0:
+            continue
+        for body, force in ((e.body_a, e.preload), (e.body_b, -e.preload)):
+            local = e.point - layout.bodies[body].position
+            m = mbs.AddMarker(
+                {
+                    "markerType": "BodyPosition",
+                    "bodyNumber": body + 1,  # object 0 is the ground, then the bodies
+                    "localPosition": list(map(float, local)),
+                }
+            )
+            mbs.AddLoad({"loadType": "ForceVector", "markerNumber": m, "loadVector": [0, 0, force]})
+    mbs.Assemble()
+    settings = exu.SimulationSettings()
+    settings.staticSolver.newton.numericalDifferentiation.doSystemWideDifferentiation = True
+    _, K, _ = mbs.ComputeLinearizedSystem(settings)
+    coords = [(b, c) for b in range(len(layout.bodies)) for c in RIGID_INDEX]
+    idx = model.coordinate_indices(coords)
+    return K[np.ix_(idx, idx)]
+
+
 def _linearize(model: ExudynModel, idx: np.ndarray) -> tuple[np.ndarray, ...]:
     M, K, D = model.mbs.ComputeLinearizedSystem()
     sel = np.ix_(idx, idx)
@@ -184,14 +220,23 @@ class ExudynBackend(BackendBase):
     """Vehicle models built and linearized in Exudyn."""
 
     name = "exudyn"
-    capabilities = frozenset({Capability.LATERAL, Capability.MASS_MATRIX})
+    capabilities = frozenset({Capability.LATERAL, Capability.MASS_MATRIX, Capability.CURVING})
+
+    def simulate_curving(self, vehicle: Vehicle, track, speed: float, options):
+        """The 21-DOF curving simulation (see :mod:`railmdo.adapters.exudyn_curving`)."""
+        from railmdo.adapters.exudyn_curving import simulate
+
+        return simulate(vehicle, track, speed, options)
 
     def lateral_matrices(self, vehicle: Vehicle) -> LateralMatrices:
-        model = build_model(build_layout(vehicle))
+        layout = build_layout(vehicle)
+        model = build_model(layout)
         idx = model.coordinate_indices(LATERAL_COORDINATES)
         sw = model.switch
         sw.speed, sw.creep, sw.gyro = 1.0, 0.0, 0.0
         M, K0, C0 = _linearize(model, idx)
+        rigid = np.array([6 * b + RIGID_INDEX[c] for b, c in LATERAL_COORDINATES])
+        K_gravity = gravity_stiffness(layout)[np.ix_(rigid, rigid)]
         sw.creep = 1.0
         _, K1, C1 = _linearize(model, idx)
         sw.creep, sw.gyro = 0.0, 1.0
@@ -199,7 +244,7 @@ class ExudynBackend(BackendBase):
         return LateralMatrices(
             coordinates=lateral_labels(),
             M=M,
-            K0=K0,
+            K0=K0 + K_gravity,
             C0=C0,
             K_creep=K1 - K0,
             C_creep=C1 - C0,

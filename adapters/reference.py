@@ -53,6 +53,28 @@ def suspension_matrices(layout: Layout) -> tuple[np.ndarray, np.ndarray]:
     return K, C
 
 
+def gravity_stiffness(layout: Layout) -> np.ndarray:
+    """Pendulum (gravitational) roll stiffness of the suspended bodies (6n x 6n).
+
+    Each spring carries a static vertical load P (``Element.preload``: up on body_a, down on
+    body_b). A vertical force F_z at a point r_z above a body's CoG gives, when the body rolls by
+    phi, the moment -r_z F_z phi about the CoG: a roll stiffness r_z F_z. For the car body on
+    springs below its CoG this is -m g h, the destabilizing pendulum term. A point r_x ahead of
+    the CoG moves sideways by r_x psi when the body yaws, which couples roll and yaw by
+    -r_x F_z (zero for the fore-and-aft symmetric layouts here).
+    """
+    n = 6 * len(layout.bodies)
+    K = np.zeros((n, n))
+    for e in layout.elements:
+        for body, force in ((e.body_a, e.preload), (e.body_b, -e.preload)):
+            r = e.point - layout.bodies[body].position
+            i, j = 6 * body + RIGID_INDEX["roll"], 6 * body + RIGID_INDEX["yaw"]
+            K[i, i] += r[2] * force
+            K[i, j] -= r[0] * force
+            K[j, i] -= r[0] * force
+    return K
+
+
 def creep_matrices(contact: Contact) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Linear wheel-rail matrices of one wheelset in its coordinates (y, yaw).
 
@@ -99,12 +121,19 @@ class ReferenceBackend(BackendBase):
     """Hand-assembled numpy model: the independent route for cross-checks."""
 
     name = "reference"
-    capabilities = frozenset({Capability.LATERAL})
+    capabilities = frozenset({Capability.LATERAL, Capability.CURVING})
+
+    def simulate_curving(self, vehicle: Vehicle, track, speed: float, options):
+        """The 21-DOF curving simulation (see :mod:`railmdo.adapters.reference_curving`)."""
+        from railmdo.adapters.reference_curving import simulate
+
+        return simulate(vehicle, track, speed, options)
 
     def lateral_matrices(self, vehicle: Vehicle) -> LateralMatrices:
         layout = build_layout(vehicle)
         idx = lateral_indices()
         K, C = suspension_matrices(layout)
+        K = K + gravity_stiffness(layout)
         M = rigid_mass_matrix(layout)
         n = 6 * len(layout.bodies)
         Kc, Cc, Cg = (np.zeros((n, n)) for _ in range(3))

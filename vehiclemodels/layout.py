@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from railmdo.vehiclemodels.contact import CreepCoefficients, creep_coefficients, static_wheel_loads
-from railmdo.vehiclemodels.vehicle import RigidBody, SpringDamper, Vehicle
+from railmdo.vehiclemodels.vehicle import GRAVITY, RigidBody, SpringDamper, Vehicle
 
 BODY_NAMES = ("carbody", "bogie1", "bogie2", "wheelset1", "wheelset2", "wheelset3", "wheelset4")
 CARBODY, BOGIES, WHEELSETS = 0, (1, 2), (3, 4, 5, 6)
@@ -74,6 +74,7 @@ class Element:
     c: np.ndarray
     k_rot: np.ndarray
     c_rot: np.ndarray
+    preload: float = 0.0  # N, static vertical force: pushes body_a up and body_b down
 
 
 @dataclass(frozen=True)
@@ -136,7 +137,14 @@ def build_layout(vehicle: Vehicle) -> Layout:
     elements: list[Element] = []
 
     def pair(
-        name: str, body_a: int, body_b: int, x: float, semi: float, z: float, sd: SpringDamper
+        name: str,
+        body_a: int,
+        body_b: int,
+        x: float,
+        semi: float,
+        z: float,
+        sd: SpringDamper,
+        preload: float,
     ) -> None:
         """Left and right elements of one suspension stage at (x, +-semi, z)."""
         for side, y in (("left", semi), ("right", -semi)):
@@ -150,9 +158,13 @@ def build_layout(vehicle: Vehicle) -> Layout:
                     sd.damping,
                     zero,
                     zero,
+                    preload,
                 )
             )
 
+    # static loads the springs carry (the weight above them): they give the pendulum terms
+    secondary_load = vehicle.carbody.mass * GRAVITY / 4
+    primary_load = (vehicle.carbody.mass / 2 + vehicle.bogie_frame.mass) * GRAVITY / 4
     for w, x in enumerate(wheelset_x(vehicle)):
         pair(
             f"primary.wheelset{w + 1}",
@@ -162,6 +174,7 @@ def build_layout(vehicle: Vehicle) -> Layout:
             g.primary_lateral_semi_spacing,
             g.primary_spring_height,
             p,
+            primary_load,
         )
     for i, bogie in enumerate(BOGIES):
         x = L if i == 0 else -L
@@ -173,6 +186,7 @@ def build_layout(vehicle: Vehicle) -> Layout:
             g.secondary_lateral_semi_spacing,
             g.secondary_spring_height,
             s,
+            secondary_load,
         )
         # secondary yaw stiffness is per side: two sides act in parallel
         k_rot = np.array([s.antiroll_bar_stiffness, 0.0, 2 * s.bending_yaw_stiffness])

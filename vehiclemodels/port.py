@@ -142,3 +142,42 @@ def require(backend: Backend, capability: Capability) -> None:
         raise CapabilityError(
             f"backend {backend.name!r} cannot compute {capability.value!r} (it offers: {offered})"
         )
+
+
+# --- curving (21 DOF) -----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CurvingLinearPart:
+    """The linear suspension part of the curving model, as a backend assembles it.
+
+    ``M``, ``K``, ``C`` (17 x 17) act on the 17 lateral coordinates (the lateral model's M, K0,
+    C0: suspension and gravity, no wheel-rail terms); ``K_roll``, ``C_roll`` (17 x 4) are the
+    columns of the wheelsets' roll coordinates, through which the track's cant at each wheelset
+    enters the primary suspension (N/rad, N m/rad; per rad/s for C).
+    """
+
+    M: np.ndarray
+    K: np.ndarray
+    C: np.ndarray
+    K_roll: np.ndarray
+    C_roll: np.ndarray
+    backend: str = ""
+
+
+@dataclass(frozen=True)
+class CurvingHistory:
+    """What ``simulate_curving`` returns: the 21 coordinates and their rates over time.
+
+    ``time`` (n,) in s; ``q``, ``qdot`` (n, 21) in the order of
+    :data:`railmdo.vehiclemodels.curving_model.CURVING_COORDINATES` (m, rad; m/s, rad/s).
+    ``wall_time`` is the integration's wall time in s, ``build_time`` the model build time.
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    backend: str
+    wall_time: float
+    build_time: float
+    solver: str = ""

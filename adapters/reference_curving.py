@@ -1,0 +1,86 @@
+"""Reference route of the curving model: the hand-assembled linear part and SciPy's integrator.
+
+The suspension matrices are the reference backend's own (numpy point maps); the equations are
+:class:`railmdo.vehiclemodels.curving_model.CurvingModel`'s, integrated by ``solve_ivp``
+(LSODA: the creep damping makes the equations stiff at low speed) with a numpy right-hand side.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from railmdo.adapters.reference import lateral_indices, rigid_mass_matrix, suspension_matrices
+from railmdo.vehiclemodels.curving_model import (
+    N_DOF,
+    CurvingModel,
+    CurvingOptions,
+    build_curving_model,
+)
+from railmdo.vehiclemodels.layout import RIGID_INDEX, WHEELSETS, build_layout
+from railmdo.vehiclemodels.port import CurvingHistory, CurvingLinearPart
+from railmdo.vehiclemodels.track import CurveCase
+from railmdo.vehiclemodels.vehicle import Vehicle
+from scipy.integrate import solve_ivp
+
+#: Absolute tolerance of the reference integration (m, rad): below any quantity reported.
+REFERENCE_ATOL = 1e-10
+
+
+def linear_part(vehicle: Vehicle, name: str = "reference") -> CurvingLinearPart:
+    """M, K, C of the 17 lateral coordinates and the wheelset-roll input columns, by hand."""
+    from railmdo.adapters.reference import gravity_stiffness
+
+    layout = build_layout(vehicle)
+    K, C = suspension_matrices(layout)
+    K = K + gravity_stiffness(layout)
+    M = rigid_mass_matrix(layout)
+    idx = lateral_indices()
+    roll = np.array([6 * w + RIGID_INDEX["roll"] for w in WHEELSETS])
+    return CurvingLinearPart(
+        M=M[np.ix_(idx, idx)],
+        K=K[np.ix_(idx, idx)],
+        C=C[np.ix_(idx, idx)],
+        K_roll=K[np.ix_(idx, roll)],
+        C_roll=C[np.ix_(idx, roll)],
+        backend=name,
+    )
+
+
+def build(vehicle: Vehicle, case: CurveCase, speed: float, options: CurvingOptions) -> CurvingModel:
+    """The curving model with the reference backend's linear part."""
+    return build_curving_model(vehicle, case, speed, options, linear_part(vehicle))
+
+
+def simulate(
+    vehicle: Vehicle, case: CurveCase, speed: float, options: CurvingOptions
+) -> CurvingHistory:
+    """Integrate the curving model over the case with SciPy (LSODA, the options' rtol)."""
+    t0 = time.perf_counter()
+    model = build(vehicle, case, speed, options)
+    f = model.rhs()
+    build_time = time.perf_counter() - t0
+    t_end = model.end_time
+    t_eval = np.arange(0.0, t_end + 1e-9, options.output_interval)
+    t1 = time.perf_counter()
+    sol = solve_ivp(
+        f,
+        (0.0, t_end),
+        np.zeros(2 * N_DOF),
+        method="LSODA",
+        t_eval=t_eval,
+        rtol=options.rtol,
+        atol=REFERENCE_ATOL,
+    )
+    wall = time.perf_counter() - t1
+    if not sol.success:
+        raise RuntimeError(f"reference curving integration failed: {sol.message}")
+    return CurvingHistory(
+        time=sol.t,
+        q=sol.y[:N_DOF].T.copy(),
+        qdot=sol.y[N_DOF:].T.copy(),
+        backend="reference",
+        wall_time=wall,
+        build_time=build_time,
+        solver=f"scipy LSODA rtol {options.rtol:g}",
+    )

@@ -1,0 +1,496 @@
+"""The 21-DOF curving model: equations shared by every backend.
+
+Coordinates (21): car body and bogie frames lateral y, roll, yaw (the 17 lateral coordinates'
+first nine), the wheelsets' y and yaw, then the four wheelsets' spin-angle perturbations.
+They are measured in **one frame that follows the track** with the vehicle centre: origin on
+the centreline at s = V t, x along the track tangent there, y to the left, z up (horizontal:
+the frame yaws with the track, it does not roll with the cant). Rolls are therefore absolute
+(gravity stays vertical), lateral displacements and yaws are relative to the frame. The
+track's own position at each wheelset (curving away from the frame's tangent, its heading, its
+cant) enters as prescribed inputs:
+
+- the wheel-rail forces use the wheelset's displacement and yaw relative to its rails,
+  ``y_rel = y - y_T(x_w) + r0 theta_w`` and ``psi_rel = psi - psi_T(x_w)`` (its angle of attack);
+- the cant rolls each wheelset by ``theta_w``, an input of the primary suspension;
+- the frame's motion adds ``m V^2 (kappa + kappa' x_i)`` laterally and ``I_z V^2 kappa'`` in yaw
+  to each body at x_i (centrifugal and Euler terms of the frame; Coriolis terms are of second
+  order and left out).
+
+The rails' forces on a wheelset (track-plane lateral T, track-normal P = Q_L + Q_R) act on the
+frame's y as ``T cos(theta) - P sin(theta)``. The wheel loads Q follow the quasi-static load
+transfer of the unbalanced acceleration: each wheelset carries a quarter of the car body, half
+its bogie frame and itself, at their CoG heights and track positions. The linear suspension part
+(M, K, C and the roll-input columns) comes from the backend (its own assembly); the wheel-rail
+law is :func:`railmdo.vehiclemodels.wheelrail.wheelset_forces`; bump stops between car body and
+bogie frames use the vehicle's force table.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from railmdo.vehiclemodels.layout import WHEELSETS, build_layout, lateral_labels
+from railmdo.vehiclemodels.port import CurvingLinearPart
+from railmdo.vehiclemodels.track import CurveCase, NumpyOps, TrackInputError, check_declared
+from railmdo.vehiclemodels.vehicle import GRAVITY, Vehicle, _param
+from railmdo.vehiclemodels.wheelrail import WheelsetContactParameters, wheelset_forces
+from scipy.optimize import fsolve
+
+N_DOF = 21
+_LATERAL = [0, 3, 6, 9, 11, 13, 15]  # lateral coordinate of each body, in body order
+_YAW = [2, 5, 8, 10, 12, 14, 16]
+_ALL_WHEELSETS = np.arange(4)
+#: Labels of the 21 curving coordinates, in order.
+CURVING_COORDINATES: tuple[str, ...] = lateral_labels() + tuple(
+    f"wheelset{w + 1}.spin" for w in range(4)
+)
+#: Indices of each wheelset's (y, yaw, spin) in the 21 coordinates.
+WHEELSET_DOFS = tuple((9 + 2 * w, 10 + 2 * w, 17 + w) for w in range(4))
+#: Indices of (y, roll, yaw) of car body, bogie 1, bogie 2.
+BODY_DOFS = ((0, 1, 2), (3, 4, 5), (6, 7, 8))
+#: Speed range the model accepts, m/s: the creep damping (f/V) makes the equations stiffer as
+#: the speed falls (fastest eigenvalue about 2 f11 r0^2 / (I_spin V)).
+SPEED_RANGE = (5.0, 100.0)
+
+
+class CurvingInputError(TrackInputError):
+    """A curving option or speed outside its allowed range."""
+
+
+@dataclass(frozen=True)
+class CurvingOptions:
+    """Curving-specific parameters and solver settings.
+
+    Parameters
+    ----------
+    flange_clearance
+        Flangeway clearance, m: lateral play of a wheelset before its flange touches
+        (> 0 and <= 0.03; default 8 mm).
+    flange_angle_deg
+        Flange contact angle, degrees (> 45 and < 89; default 70).
+    flange_stiffness
+        Lateral contact stiffness of the flange on the rail, N/m (> 1e5 and < 1e10; default
+        3e7, a typical rail-head lateral stiffness; an assumption).
+    friction_coefficient
+        Wheel-rail friction mu (> 0 and < 1); None takes the vehicle's
+        ``wheel_rail.friction_coefficient``.
+    rtol
+        Relative tolerance of the adaptive integrators (> 1e-12 and < 1e-2).
+    output_interval
+        Sampling interval of the stored history, s (> 0 and <= 0.1).
+    steady_window
+        Length of the closing window over which steady state is judged, s (> 0 and <= 10).
+    steady_tolerance
+        Steady state is reached when every angle of attack and L/V varies over the closing
+        window by less than this fraction of its size (plus 1e-6 absolute) (> 0 and < 1).
+    index_values
+        Which values enter C_p by default: "peak" (maximum over the run) or "steady".
+    """
+
+    flange_clearance: float = _param("m", 0.0, 0.03, default=0.008)
+    flange_angle_deg: float = _param("deg", 45.0, 89.0, default=70.0)
+    flange_stiffness: float = _param("N/m", 1e5, 1e10, default=3.0e7)
+    friction_coefficient: float | None = None
+    rtol: float = _param("", 1e-12, 1e-2, default=1e-6)
+    output_interval: float = _param("s", 0.0, 0.1, default=0.01)
+    steady_window: float = _param("s", 0.0, 10.0, default=1.0)
+    steady_tolerance: float = _param("", 0.0, 1.0, default=2e-3)
+    index_values: str = "peak"
+
+    def __post_init__(self) -> None:
+        check_declared(self, CurvingInputError)
+        mu = self.friction_coefficient
+        if mu is not None and (
+            isinstance(mu, bool) or not isinstance(mu, (int, float)) or not 0.0 < mu < 1.0
+        ):
+            raise CurvingInputError(f"friction_coefficient: must be > 0 and < 1 (got {mu!r})")
+        if self.index_values not in ("peak", "steady"):
+            raise CurvingInputError(
+                f"index_values: must be 'peak' or 'steady' (got {self.index_values!r})"
+            )
+
+    @property
+    def flange_angle(self) -> float:
+        """Flange contact angle in rad."""
+        return math.radians(self.flange_angle_deg)
+
+
+def check_speed(speed: float) -> float:
+    """The speed as a float, or :class:`CurvingInputError` naming the allowed range (m/s)."""
+    lo, hi = SPEED_RANGE
+    if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not lo <= speed <= hi:
+        raise CurvingInputError(f"speed: must be >= {lo:g} and <= {hi:g} m/s (got {speed!r})")
+    return float(speed)
+
+
+class _FloatOps:
+    """Plain-float operations: the numpy right-hand side works on scalars, where Python floats
+    are about 20 times faster than numpy's ufuncs."""
+
+    minimum = staticmethod(min)
+    maximum = staticmethod(max)
+    sqrt = staticmethod(math.sqrt)
+    cos = staticmethod(math.cos)
+    sin = staticmethod(math.sin)
+
+    @staticmethod
+    def pow(x, p):
+        return x**p
+
+    @staticmethod
+    def step(x):
+        return 1.0 if x > 0 else 0.0
+
+
+@dataclass(frozen=True)
+class CurvingModel:
+    """All numbers of the curving equations for one vehicle, case and speed (SI units)."""
+
+    vehicle: str
+    case: CurveCase
+    speed: float
+    options: CurvingOptions
+    M: np.ndarray  # (21, 21)
+    K: np.ndarray  # (21, 21)
+    C: np.ndarray  # (21, 21)
+    K_roll: np.ndarray  # (21, 4): cant roll of each wheelset into the suspension
+    C_roll: np.ndarray  # (21, 4)
+    x: np.ndarray  # (7,) body positions along the vehicle, m
+    height: np.ndarray  # (7,) CoG heights, m
+    mass: np.ndarray  # (7,) kg
+    yaw_inertia: np.ndarray  # (7,) kg m^2
+    contact: WheelsetContactParameters
+    load_shares: tuple  # per wheelset: ((mass, height, x), ...) carried by it
+    bump_points: np.ndarray  # hinge displacements of the bump-stop table, m
+    bump_slopes: np.ndarray  # slope increments at the hinges, N/m
+    bump_height: float  # m
+    backend: str = ""
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def _xw(self) -> list[float]:
+        return [float(v) for v in self.x[3:]]
+
+    @property
+    def end_time(self) -> float:
+        """Time at which the vehicle centre reaches the end of the curve, s."""
+        return self.case.end / self.speed
+
+    # --- prescribed inputs ---------------------------------------------------------------
+
+    def wheelset_track(self, w, t, ops=NumpyOps) -> dict:
+        """Track at wheelset ``w`` (index or array of indices 0-3) at time ``t``."""
+        V, case = self.speed, self.case
+        xw = self.x[3 + np.asarray(w)] if isinstance(w, np.ndarray) else float(self.x[3 + w])
+        s = V * t
+        y, dy, yaw, dyaw = case.offset(s, xw, ops)
+        return {
+            "y": y,
+            "dy": V * dy,
+            "yaw": yaw,
+            "dyaw": V * dyaw,
+            "theta": case.theta(s + xw, ops),
+            "dtheta": V * case.theta_rate(s + xw, ops),
+            "kappa": case.kappa(s + xw, ops),
+        }
+
+    def wheel_loads(self, w, t, ops=NumpyOps):
+        """Track-normal loads (Q_left, Q_right) of wheelset w (an index, or an array of them)
+        at time t, N: quasi-static load transfer of the unbalanced acceleration of the masses
+        the wheelset carries."""
+        V, case = self.speed, self.case
+        total, moment = 0.0, 0.0
+        if isinstance(w, np.ndarray):  # arrays of wheelsets (post-processing)
+            shares = np.asarray(self.load_shares)[w]
+            rows = [tuple(shares[:, j, i] for i in range(3)) for j in range(3)]
+        else:
+            rows = self.load_shares[w]
+        for m, h, xj in rows:
+            s = V * t + xj
+            th, k = case.theta(s, ops), case.kappa(s, ops)
+            c, sn = ops.cos(th), ops.sin(th)
+            total = total + m * (GRAVITY * c + V * V * k * sn)
+            moment = moment + m * h * (V * V * k * c - GRAVITY * sn)
+        a = self.contact.a
+        return total / 2 + moment / (2 * a), total / 2 - moment / (2 * a)
+
+    def frame_forces(self, t, ops=NumpyOps, dofs=None) -> dict:
+        """Generalized forces of the frame's motion and of the cant inputs on the coordinates
+        ``dofs`` (default all 21): a mapping coordinate index -> force (N or N m)."""
+        V, case = self.speed, self.case
+        dofs = range(N_DOF) if dofs is None else dofs
+        s = V * t
+        forces: dict = {}
+        for i in dofs:
+            f = 0.0
+            if i in _LATERAL:
+                body = _LATERAL.index(i)
+                m, xb = float(self.mass[body]), float(self.x[body])
+                f = m * V * V * (case.kappa(s, ops) + case.kappa_rate(s, ops) * xb)
+            elif i in _YAW:
+                body = _YAW.index(i)
+                f = float(self.yaw_inertia[body]) * V * V * case.kappa_rate(s, ops)
+            for w in range(4):
+                kr, cr = float(self.K_roll[i, w]), float(self.C_roll[i, w])
+                if kr != 0.0 or cr != 0.0:
+                    sw = s + float(self.x[3 + w])
+                    f = f - kr * case.theta(sw, ops) - cr * V * case.theta_rate(sw, ops)
+            forces[i] = f
+        return forces
+
+    # --- state-dependent forces ----------------------------------------------------------
+
+    def wheelset(self, w: int, t, y, psi, beta_dummy, dy, dpsi, dbeta, ops=NumpyOps) -> dict:
+        """Wheel-rail forces on wheelset ``w`` from its frame coordinates (y, yaw, spin) and
+        rates: :meth:`wheelset_relative` after subtracting the track's position."""
+        tr = self.wheelset_track(w, t, ops)
+        return self.wheelset_relative(
+            w, t, y - tr["y"], psi - tr["yaw"], dy - tr["dy"], dpsi - tr["dyaw"], dbeta, ops
+        )
+
+    def wheelset_relative(self, w: int, t, u, psi_rel, du, dpsi_rel, dbeta, ops=NumpyOps):
+        """Wheel-rail forces on wheelset ``w`` from its displacement ``u`` (m) and yaw
+        ``psi_rel`` (rad) relative to the track centreline's position and heading in the frame,
+        their rates, and the spin-rate perturbation.
+
+        Adds ``generalized`` = (force along the frame's y, yaw moment, spin moment), the
+        displacement relative to the rails ``y_rel`` = u + r0 theta (the canted track moves the
+        rails under the axle) and the angle of attack ``psi_rel`` to :func:`wheelset_forces`'
+        dictionary.
+        """
+        V, case, r0 = self.speed, self.case, self.contact.r0
+        sw = V * t + (
+            self.x[3 + np.asarray(w)] if isinstance(w, np.ndarray) else float(self.x[3 + w])
+        )
+        th = case.theta(sw, ops)
+        y_rel = u + r0 * th
+        dy_rel = du + r0 * V * case.theta_rate(sw, ops)
+        loads = self.wheel_loads(w, t, ops)
+        out = wheelset_forces(
+            self.contact, y_rel, psi_rel, dy_rel, dpsi_rel, dbeta, case.kappa(sw, ops), loads, ops
+        )
+        lateral = out["lateral"] * ops.cos(th) - (loads[0] + loads[1]) * ops.sin(th)
+        out.update(
+            generalized=(lateral, out["yaw"], out["spin"]),
+            y_rel=y_rel,
+            psi_rel=psi_rel,
+            loads=loads,
+        )
+        return out
+
+    def offset_forces(self, t, ops=NumpyOps, dofs=None) -> dict:
+        """Forces that carry the linear part over to coordinates in which each wheelset's y and
+        yaw are measured from its track centreline (the Exudyn route's coordinates):
+        ``-(M o'' + C o' + K o)`` for the wheelsets' track offsets o(t), per coordinate."""
+        V, case = self.speed, self.case
+        s = V * t
+        dofs = range(N_DOF) if dofs is None else dofs
+        terms = []
+        for w, (iy, ipsi, _) in enumerate(WHEELSET_DOFS):
+            xw = float(self.x[3 + w])
+            y, dy, yaw, dyaw = case.offset(s, xw, ops)
+            ddy, ddyaw = case.offset_curvature(s, xw, ops)
+            terms.append((iy, y, V * dy, V * V * ddy))
+            terms.append((ipsi, yaw, V * dyaw, V * V * ddyaw))
+        out = {}
+        for i in dofs:
+            f = 0.0
+            for j, o, do, ddo in terms:
+                for mat, val in ((self.K, o), (self.C, do), (self.M, ddo)):
+                    c = float(mat[i, j])
+                    if c != 0.0:
+                        f = f - c * val
+            out[i] = f
+        return out
+
+    def bump_force(self, delta, ops=NumpyOps):
+        """Bump-stop force (N) for a relative lateral displacement ``delta`` (m), odd in delta:
+        the vehicle's table on either side, extrapolated with its last slope."""
+        f = 0.0
+        for d, c in self._bump_table:
+            f = f + c * (ops.maximum(delta - d, 0.0) - ops.maximum(-delta - d, 0.0))
+        return f
+
+    @property
+    def _bump_table(self) -> list[tuple[float, float]]:
+        return [
+            (float(d), float(c))
+            for d, c in zip(self.bump_points, self.bump_slopes, strict=True)
+            if c != 0.0
+        ]
+
+    def bump_stop(self, bogie: int, car, bog, ops=NumpyOps):
+        """Generalized bump-stop forces on the car body (y, roll, yaw) and bogie ``bogie``
+        (0 front, 1 rear) (y, roll, yaw) from their coordinates; also the displacement."""
+        xb = float(self.x[1 + bogie])
+        hc, hb, z = float(self.height[0]), float(self.height[1 + bogie]), self.bump_height
+        # lateral displacement of the stop's point on each body: y + x_rel yaw - z_rel roll
+        on_bogie = bog[0] - (z - hb) * bog[1]
+        on_car = car[0] + xb * car[2] - (z - hc) * car[1]
+        delta = on_bogie - on_car
+        f = self.bump_force(delta, ops)  # pushes the bogie back: -f on it, +f on the car
+        return (f, -f * (z - hc), f * xb), (-f, f * (z - hb), 0.0), delta
+
+    # --- the right-hand side (numpy) -----------------------------------------------------
+
+    def forces(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """All generalized forces except -K q - C q' (21,), numpy, vectorized over wheelsets."""
+        V, case, ops = self.speed, self.case, _FloatOps
+        s = float(V * t)
+        x = self.x
+        k, dk = case.kappa(s, ops), case.kappa_rate(s, ops)
+        f = np.zeros(N_DOF)
+        f[_LATERAL] = self.mass * V * V * (k + dk * x)
+        f[_YAW] = self.yaw_inertia * V * V * dk
+        theta = [case.theta(s + xw, ops) for xw in self._xw]
+        dtheta = [V * case.theta_rate(s + xw, ops) for xw in self._xw]
+        f -= self.K_roll @ theta + self.C_roll @ dtheta
+        ql, qdl = q.tolist(), qd.tolist()
+        for w, (iy, ipsi, ib) in enumerate(WHEELSET_DOFS):
+            g = self.wheelset(w, s / V, ql[iy], ql[ipsi], 0.0, qdl[iy], qdl[ipsi], qdl[ib], ops)
+            f[iy] += g["generalized"][0]
+            f[ipsi] += g["generalized"][1]
+            f[ib] += g["generalized"][2]
+        car = ql[0:3]
+        for b in range(2):
+            fc, fb, _ = self.bump_stop(b, car, ql[3 + 3 * b : 6 + 3 * b], _FloatOps)
+            f[list(BODY_DOFS[0])] += fc
+            f[list(BODY_DOFS[1 + b])] += fb
+        return f
+
+    def rhs(self):
+        """``f(t, x)`` for x = [q, q'] (42,), for scipy's ``solve_ivp``."""
+        minv = np.linalg.inv(self.M)
+        K, C = self.K, self.C
+
+        def f(t, x):
+            q, qd = x[:N_DOF], x[N_DOF:]
+            acc = minv @ (self.forces(t, q, qd) - K @ q - C @ qd)
+            return np.concatenate([qd, acc])
+
+        return f
+
+    # --- steady curving (second route) ---------------------------------------------------
+
+    def steady_time(self) -> float:
+        """A time at which every body is in the full curve (the frame's inputs constant)."""
+        s = max(self.case.end, self.case.tangent + self.case.transition + np.abs(self.x).max())
+        return s / self.speed
+
+    def quasi_static(self, guess: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Steady curving as nonlinear equations: every time derivative zero except the
+        wheelsets' spin perturbation rates, which are unknowns with zero spin acceleration.
+
+        Returns ``(q, qdot)`` (21 each): q with zero spin angles, qdot zero but the spin rates.
+        Raises RuntimeError if the solver does not converge.
+        """
+        t = self.steady_time()
+        spin = [w[2] for w in WHEELSET_DOFS]
+
+        def split(z):
+            q = np.zeros(N_DOF)
+            qd = np.zeros(N_DOF)
+            q[:17] = z[:17]
+            qd[spin] = z[17:]
+            return q, qd
+
+        def residual(z):
+            q, qd = split(z)
+            return (self.forces(t, q, qd) - self.K @ q - self.C @ qd) / self.scale
+
+        z0 = np.zeros(N_DOF) if guess is None else guess
+        z, info, ier, msg = fsolve(residual, z0, full_output=True, xtol=1e-13)
+        if ier != 1 or np.abs(residual(z)).max() > 1e-6:
+            raise RuntimeError(f"quasi-static curving did not converge: {msg}")
+        return split(z)
+
+    @property
+    def scale(self) -> float:
+        """Force scale of the residuals (N): the static wheel load."""
+        return self.contact.n0
+
+
+def build_curving_model(
+    vehicle: Vehicle,
+    case: CurveCase,
+    speed: float,
+    options: CurvingOptions,
+    linear: CurvingLinearPart,
+) -> CurvingModel:
+    """Assemble the curving equations from the vehicle and a backend's linear part."""
+    layout = build_layout(vehicle)
+    M = np.zeros((N_DOF, N_DOF))
+    K = np.zeros((N_DOF, N_DOF))
+    C = np.zeros((N_DOF, N_DOF))
+    M[:17, :17], K[:17, :17], C[:17, :17] = linear.M, linear.K, linear.C
+    spin_inertia = vehicle.wheelset.Iyy
+    for w in range(4):
+        M[17 + w, 17 + w] = spin_inertia
+    K_roll = np.zeros((N_DOF, 4))
+    C_roll = np.zeros((N_DOF, 4))
+    K_roll[:17], C_roll[:17] = linear.K_roll, linear.C_roll
+    bodies = layout.bodies
+    x = np.array([b.position[0] for b in bodies])
+    height = np.array([b.position[2] for b in bodies])
+    mass = np.array([b.inertia.mass for b in bodies])
+    izz = np.array([b.inertia.inertia[2, 2] for b in bodies])
+    c0 = layout.contacts[0]
+    mu = (
+        options.friction_coefficient
+        if options.friction_coefficient is not None
+        else vehicle.wheel_rail.friction_coefficient
+    )
+    contact = WheelsetContactParameters(
+        a=c0.contact_semi_distance,
+        r0=c0.rolling_radius,
+        conicity=c0.conicity,
+        eps_over_a=c0.contact_angle_parameter / c0.contact_semi_distance,
+        roll_per_lateral=c0.roll_per_lateral,
+        spin_inertia=c0.spin_inertia,
+        f11=c0.creep.f11,
+        f22=c0.creep.f22,
+        f23=c0.creep.f23,
+        n0=c0.creep.normal_load,
+        friction=float(mu),
+        clearance=options.flange_clearance,
+        flange_angle=options.flange_angle,
+        flange_stiffness=options.flange_stiffness,
+        speed=speed,
+    )
+    shares = []
+    for w in range(4):
+        bogie = 1 + w // 2
+        shares.append(
+            (
+                tuple(map(float, (mass[0] / 4, height[0], x[0]))),
+                tuple(map(float, (mass[bogie] / 2, height[bogie], x[bogie]))),
+                tuple(map(float, (mass[WHEELSETS[w]], height[WHEELSETS[w]], x[WHEELSETS[w]]))),
+            )
+        )
+    d = np.asarray(vehicle.bumpstop.displacement, float)
+    fz = np.asarray(vehicle.bumpstop.force, float)
+    slopes = np.diff(fz) / np.diff(d)
+    increments = np.diff(np.concatenate([[0.0], slopes]))
+    return CurvingModel(
+        vehicle=vehicle.name,
+        case=case,
+        speed=speed,
+        options=options,
+        M=M,
+        K=K,
+        C=C,
+        K_roll=K_roll,
+        C_roll=C_roll,
+        x=x,
+        height=height,
+        mass=mass,
+        yaw_inertia=izz,
+        contact=contact,
+        load_shares=tuple(shares),
+        bump_points=d[:-1],
+        bump_slopes=increments,
+        bump_height=vehicle.geometry.lateral_bumpstop_height,
+        backend=linear.backend,
+    )
