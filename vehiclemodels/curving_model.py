@@ -27,6 +27,7 @@ bogie frames use the vehicle's force table.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -36,7 +37,7 @@ from railmdo.vehiclemodels.port import CurvingLinearPart
 from railmdo.vehiclemodels.track import CurveCase, NumpyOps, TrackInputError, check_declared
 from railmdo.vehiclemodels.vehicle import GRAVITY, Vehicle, _param
 from railmdo.vehiclemodels.wheelrail import WheelsetContactParameters, wheelset_forces
-from scipy.optimize import fsolve
+from scipy.optimize import brentq, root
 
 N_DOF = 21
 _LATERAL = [0, 3, 6, 9, 11, 13, 15]  # lateral coordinate of each body, in body order
@@ -381,30 +382,48 @@ class CurvingModel:
 
     def quasi_static(self, guess: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Steady curving as nonlinear equations: every time derivative zero except the
-        wheelsets' spin perturbation rates, which are unknowns with zero spin acceleration.
+        wheelsets' spin perturbation rates, which take the value that makes each wheelset's
+        longitudinal creep forces cancel (zero spin acceleration).
 
-        Returns ``(q, qdot)`` (21 each): q with zero spin angles, qdot zero but the spin rates.
-        Raises RuntimeError if the solver does not converge.
+        The spin rates are solved per wheelset inside the residual (their longitudinal force is
+        monotonic in the rate; a Newton step in all 21 unknowns at once can overshoot into
+        full sliding, where the saturated force no longer depends on it). ``guess``: the 17
+        lateral coordinates. Returns ``(q, qdot)`` (21 each): q with zero spin angles, qdot zero
+        but the spin rates. Raises RuntimeError if the solver does not converge.
         """
         t = self.steady_time()
-        spin = [w[2] for w in WHEELSET_DOFS]
+        z0 = np.zeros(17) if guess is None else np.asarray(guess, float)[:17]
 
-        def split(z):
+        def state(z):
             q = np.zeros(N_DOF)
+            q[:17] = z
             qd = np.zeros(N_DOF)
-            q[:17] = z[:17]
-            qd[spin] = z[17:]
+            for w, (iy, ipsi, ib) in enumerate(WHEELSET_DOFS):
+                qd[ib] = self._steady_spin_rate(w, t, q[iy], q[ipsi])
             return q, qd
 
         def residual(z):
-            q, qd = split(z)
-            return (self.forces(t, q, qd) - self.K @ q - self.C @ qd) / self.scale
+            q, qd = state(z)
+            return ((self.forces(t, q, qd) - self.K @ q - self.C @ qd) / self.scale)[:17]
 
-        z0 = np.zeros(N_DOF) if guess is None else guess
-        z, info, ier, msg = fsolve(residual, z0, full_output=True, xtol=1e-13)
-        if ier != 1 or np.abs(residual(z)).max() > 1e-6:
-            raise RuntimeError(f"quasi-static curving did not converge: {msg}")
-        return split(z)
+        sol = root(residual, z0, method="hybr", options={"xtol": 1e-13})
+        worst = np.abs(residual(sol.x)).max()
+        if worst > 1e-9:
+            raise RuntimeError(
+                f"quasi-static curving did not converge (largest residual {worst:.2e} of the "
+                f"static wheel load): {sol.message}"
+            )
+        return state(sol.x)
+
+    def _steady_spin_rate(self, w: int, t: float, y: float, psi: float) -> float:
+        """Spin-rate perturbation (rad/s) at which wheelset w's spin moment vanishes."""
+        bound = 0.1 * self.speed / self.contact.r0  # a longitudinal creepage of 10 %
+
+        def spin(rate):
+            g = self.wheelset(w, t, float(y), float(psi), 0.0, 0.0, 0.0, rate, _FloatOps)
+            return g["generalized"][2]
+
+        return brentq(spin, -bound, bound, xtol=1e-15, rtol=1e-14)
 
     @property
     def scale(self) -> float:
