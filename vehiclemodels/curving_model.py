@@ -27,7 +27,6 @@ bogie frames use the vehicle's force table.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 

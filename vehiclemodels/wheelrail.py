@@ -122,7 +122,6 @@ def wheelset_forces(p: WheelsetContactParameters, y, psi, dy, dpsi, dbeta, kappa
         fy_lin = -p.f22 * r23 * xi_y - p.f23 * ratio * spin
         sat = _saturation(ops, ops.pow(fx_lin, 2.0) + ops.pow(fy_lin, 2.0), p.friction * n_t)
         fx, fy = fx_lin * sat, fy_lin * sat
-        mz = p.f23 * ratio * xi_y * sat
         normal_lat = -s_k * n_t * (p.conicity + s_k * p.eps_over_a * y)
         rail_lat = fy + normal_lat + flange_lat
         lateral = lateral + rail_lat

@@ -3,6 +3,7 @@
 One module per command group; each has ``add_parser(subparsers)`` and ``run(args) -> int``.
 
 ``railmdo stability``: critical speed of a vehicle with its critical mode and a root-locus plot.
+``railmdo curve``: a vehicle through a curve: angles of attack, L/V, Nadal margins, C_p.
 ``railmdo inertia``: Pinocchio cross-check of the Exudyn mass matrix (the inertia report).
 ``railmdo check``: both checks on one vehicle; exits non-zero when a check fails.
 """
@@ -13,16 +14,22 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from railmdo.mdo.rail.cli import checks, stability
+from railmdo.mdo.rail.cli import checks, curve, stability
 from railmdo.mdo.rail.cli.common import CliError
 from railmdo.vehiclemodels.stability import StabilityInputError
+from railmdo.vehiclemodels.track import TrackInputError
 from railmdo.vehiclemodels.vehicle import VehicleError
 
 #: The command modules, in the order ``railmdo --help`` lists them.
-COMMANDS = (stability, checks)
+COMMANDS = (stability, curve, checks)
 
 #: Exceptions that are user errors: one line on stderr, exit status 2, no traceback.
-USER_ERRORS: tuple[type[BaseException], ...] = (VehicleError, StabilityInputError, CliError)
+USER_ERRORS: tuple[type[BaseException], ...] = (
+    VehicleError,
+    StabilityInputError,
+    TrackInputError,
+    CliError,
+)
 
 
 def _parser() -> argparse.ArgumentParser:

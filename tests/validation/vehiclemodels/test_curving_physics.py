@@ -87,6 +87,7 @@ def test_trends_primary_yaw_stiffness_radius_and_leading_outer_wheel():
     _, _, tight = _steady(CurveCase(radius=400.0), 25.0)
     assert abs(soft[0]["psi_rel"]) < abs(nominal[0]["psi_rel"])
     assert abs(tight[0]["psi_rel"]) > abs(nominal[0]["psi_rel"])
+
     def lv(wheelsets):
         return np.array(
             [

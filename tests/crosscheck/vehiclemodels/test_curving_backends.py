@@ -1,0 +1,68 @@
+"""Two routes to the curving indices: Exudyn (symbolic forces, DOPRI5, wheelset coordinates
+relative to the track) against the reference (numpy, SciPy LSODA, one track-following frame);
+and the simulated steady state against the quasi-static solution."""
+
+import numpy as np
+import pytest
+from railmdo.adapters import get_backend
+from railmdo.adapters import reference_curving as rc
+from railmdo.vehiclemodels.curving import curving_index, curving_performance
+from railmdo.vehiclemodels.curving_model import CurvingOptions
+from railmdo.vehiclemodels.track import CurveCase
+from railmdo.vehiclemodels.vehicle import load_vehicle
+
+SHORT = CurveCase(tangent=15.0, transition=30.0, curve_length=90.0)
+
+
+@pytest.fixture(scope="module")
+def short_runs():
+    v = load_vehicle("he_mcphee_2005")
+    return {
+        name: curving_performance(v, get_backend(name), SHORT, 30.0)
+        for name in ("exudyn", "reference")
+    }
+
+
+def test_backends_agree_on_peaks_within_3_percent_and_end_values_within_1(short_runs):
+    ex, ref = short_runs["exudyn"], short_runs["reference"]
+    assert np.allclose(ex.peak_angle_of_attack, ref.peak_angle_of_attack, rtol=0.03)
+    assert np.allclose(ex.peak_lv, ref.peak_lv, rtol=0.03)
+    assert np.allclose(ex.steady_angle_of_attack, ref.steady_angle_of_attack, rtol=0.01)
+    assert np.allclose(ex.steady_lv, ref.steady_lv, rtol=0.01)
+    assert curving_index(ex, ref) == pytest.approx(2.0, rel=0.03)
+
+
+def test_result_exports(short_runs, tmp_path):
+    r = short_runs["reference"]
+    df = r.to_pandas()
+    assert len(df) == len(r.time) and "wheelset1.left.lv" in df
+    out = r.to_json_dict()
+    assert len(out["wheelsets"]) == 4 and len(out["wheels"]) == 8
+    assert out["C_p"] == pytest.approx(2.0)
+    r.plot(tmp_path / "curve.png")
+    assert (tmp_path / "curve.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("backend", ["exudyn", "reference"])
+def test_simulated_steady_state_equals_quasi_static_solution(backend):
+    """Default case: the end of the curve reached steady state, and it solves the static
+    equations (all rates zero but spin) to 0.1 % in every angle of attack and L/V."""
+    v = load_vehicle("he_mcphee_2005")
+    case = CurveCase()
+    r = curving_performance(v, get_backend(backend), case, 25.0)
+    assert r.steady_state_reached
+    model = rc.build(v, case, 25.0, CurvingOptions())
+    q, qd = model.quasi_static()
+    from railmdo.vehiclemodels.curving import evaluate_history
+    from railmdo.vehiclemodels.port import CurvingHistory
+
+    qs = evaluate_history(
+        v,
+        case,
+        25.0,
+        CurvingOptions(),
+        CurvingHistory(np.array([model.steady_time()]), q[None], qd[None], "qs", 0, 0),
+    )
+    assert np.allclose(r.steady_angle_of_attack, qs.steady_angle_of_attack, rtol=1e-3)
+    assert np.allclose(r.steady_lv, qs.steady_lv, rtol=1e-3)
