@@ -53,6 +53,8 @@ class SymbolicOps:
     sqrt = staticmethod(esym.sqrt)
     cos = staticmethod(esym.cos)
     sin = staticmethod(esym.sin)
+    abs = staticmethod(esym.abs)
+    sign = staticmethod(esym.sign)
     pow = staticmethod(esym.pow)
 
     @staticmethod

@@ -134,6 +134,11 @@ class _FloatOps:
     sqrt = staticmethod(math.sqrt)
     cos = staticmethod(math.cos)
     sin = staticmethod(math.sin)
+    abs = staticmethod(abs)
+
+    @staticmethod
+    def sign(x):
+        return (x > 0) - (x < 0)
 
     @staticmethod
     def pow(x, p):
@@ -199,20 +204,20 @@ class CurvingModel:
     def wheel_loads(self, w, t, ops=NumpyOps):
         """Track-normal loads (Q_left, Q_right) of wheelset w (an index, or an array of them)
         at time t, N: quasi-static load transfer of the unbalanced acceleration of the masses
-        the wheelset carries."""
+        the wheelset carries (a quarter of the car body, half its bogie frame, itself), taken
+        at the wheelset's own track position (one cant and curvature per wheelset keeps the
+        compiled expression small; in the full curve it is exact)."""
         V, case = self.speed, self.case
-        total, moment = 0.0, 0.0
-        if isinstance(w, np.ndarray):  # arrays of wheelsets (post-processing)
-            shares = np.asarray(self.load_shares)[w]
-            rows = [tuple(shares[:, j, i] for i in range(3)) for j in range(3)]
-        else:
-            rows = self.load_shares[w]
-        for m, h, xj in rows:
-            s = V * t + xj
-            th, k = case.theta(s, ops), case.kappa(s, ops)
-            c, sn = ops.cos(th), ops.sin(th)
-            total = total + m * (GRAVITY * c + V * V * k * sn)
-            moment = moment + m * h * (V * V * k * c - GRAVITY * sn)
+        shares = np.asarray(self.load_shares)[w]  # (3, 3) or (n, 3, 3): mass, height, x
+        mass = shares[..., 0].sum(axis=-1)
+        mass_height = (shares[..., 0] * shares[..., 1]).sum(axis=-1)
+        if not isinstance(w, np.ndarray):
+            mass, mass_height = float(mass), float(mass_height)
+        s = V * t + (self.x[3 + w] if isinstance(w, np.ndarray) else float(self.x[3 + w]))
+        th, k = case.theta(s, ops), case.kappa(s, ops)
+        c, sn = ops.cos(th), ops.sin(th)
+        total = mass * (GRAVITY * c + V * V * k * sn)
+        moment = mass_height * (V * V * k * c - GRAVITY * sn)
         a = self.contact.a
         return total / 2 + moment / (2 * a), total / 2 - moment / (2 * a)
 

@@ -53,6 +53,8 @@ class NumpyOps:
     sqrt = staticmethod(np.sqrt)
     cos = staticmethod(np.cos)
     sin = staticmethod(np.sin)
+    abs = staticmethod(np.abs)
+    sign = staticmethod(np.sign)
 
     @staticmethod
     def pow(x, p):

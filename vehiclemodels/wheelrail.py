@@ -59,16 +59,14 @@ class WheelsetContactParameters:
     speed: float  # m/s
 
 
-def _saturation(ops, force_squared, limit):
-    """Shen-Hedrick-Elkins factor s with |F_sat| = s |F_lin| for |F_lin| = sqrt(force_squared)
-    and the adhesion limit ``limit`` = mu N (> 0).
+def _saturated(ops, beta):
+    """Shen-Hedrick-Elkins: |F_sat| / (mu N) for beta = |F_lin| / (mu N) >= 0.
 
-    s = 1 - b/3 + b^2/27 up to b = 3 (b = |F_lin| / limit), 3/b beyond; written so that b
-    appears twice (1 - b/3 + b^2/27 = (b - 4.5)^2/27 + 1/4): a symbolic expression has no
-    shared subexpressions, so every use of b re-evaluates it.
+    beta - beta^2/3 + beta^3/27 up to beta = 3, then 1; the same as 1 + (min(beta, 3) - 3)^3/27,
+    which uses beta once (a symbolic expression has no shared subexpressions: every use
+    re-evaluates it).
     """
-    beta = ops.sqrt(force_squared + 1e-12) / limit
-    return ops.minimum(3.0 / beta, 1.0) * (ops.pow(ops.minimum(beta, 3.0) - 4.5, 2.0) / 27.0 + 0.25)
+    return 1.0 + ops.pow(ops.minimum(beta, 3.0) - 3.0, 3.0) / 27.0
 
 
 def wheelset_forces(p: WheelsetContactParameters, y, psi, dy, dpsi, dbeta, kappa, loads, ops=None):
@@ -94,13 +92,21 @@ def wheelset_forces(p: WheelsetContactParameters, y, psi, dy, dpsi, dbeta, kappa
         ``fy`` (saturated tread creep forces, N), ``flange_normal``, ``flange_friction`` (N),
         ``rail_lateral`` (force of the rail on the wheel along the track plane, N),
         ``vertical`` (N), ``creepage_x``, ``creepage_y``, ``flange_creepage``.
+
+    Notes
+    -----
+    The creep forces are computed normalized by the adhesion limit mu N (b = F_lin / (mu N),
+    in which the load scaling of f11, f22 leaves N^(-1/3) and that of f23 cancels), so that the
+    tread load appears as few times as possible in the compiled expression.
     """
     ops = ops or NumpyOps
-    V, a, r0 = p.speed, p.a, p.r0
+    V, a, r0, mu = p.speed, p.a, p.r0, p.friction
     cos_d, sin_d = math.cos(p.flange_angle), math.sin(p.flange_angle)
     xi_y = dy / V - psi
     spin = dpsi / V - kappa
     x_common = a * kappa - a * dpsi / V - p.conicity * y / r0
+    cx, cy, cs = p.f11 / (mu * p.n0), p.f22 / (mu * p.n0), p.f23 / (mu * p.n0)
+    cf = p.f22 / (mu * p.n0 ** (2.0 / 3.0))
     out = {k: [] for k in _PER_WHEEL}
     lateral, yaw, spin_moment = 0.0, 0.0, 0.0
     for s_k, q_k in ((1.0, loads[0]), (-1.0, loads[1])):
@@ -108,25 +114,26 @@ def wheelset_forces(p: WheelsetContactParameters, y, psi, dy, dpsi, dbeta, kappa
         pen = ops.maximum(s_k * y - p.clearance, 0.0)
         n_f = p.flange_stiffness / sin_d * pen
         xi_f = s_k * xi_y * cos_d
-        f22_f = p.f22 * ops.pow(n_f / p.n0, 2.0 / 3.0)
-        lin_f = -f22_f * xi_f
-        f_t = lin_f * _saturation(ops, ops.pow(lin_f, 2.0), p.friction * (n_f + MIN_NORMAL_LOAD))
+        # F_lin / (mu N_f), signed: Kalker's f22 ~ N^(2/3) over mu N leaves N^(-1/3); the
+        # 1 N inside keeps it finite without contact, where N_f = 0 zeroes the force anyway
+        b_f = -cf * xi_f * ops.pow(n_f + MIN_NORMAL_LOAD, -1.0 / 3.0)
+        f_t = mu * n_f * ops.sign(b_f) * _saturated(ops, ops.abs(b_f))
         flange_lat = -s_k * n_f * sin_d + s_k * f_t * cos_d
         flange_vert = n_f * cos_d + f_t * sin_d
         # tread
         n_t = ops.maximum(q_k - flange_vert, MIN_NORMAL_LOAD)
-        ratio = n_t / p.n0
-        r23 = ops.pow(ratio, 2.0 / 3.0)
+        rho = ops.pow(n_t / p.n0, -1.0 / 3.0)
         xi_x = s_k * x_common - r0 * dbeta / V
-        fx_lin = -p.f11 * r23 * xi_x
-        fy_lin = -p.f22 * r23 * xi_y - p.f23 * ratio * spin
-        sat = _saturation(ops, ops.pow(fx_lin, 2.0) + ops.pow(fy_lin, 2.0), p.friction * n_t)
-        fx, fy = fx_lin * sat, fy_lin * sat
+        bx = -cx * rho * xi_x
+        by = -cy * rho * xi_y - cs * spin
+        beta = ops.sqrt(ops.pow(bx, 2.0) + ops.pow(by, 2.0) + 1e-30)
+        g = _saturated(ops, beta) / beta  # the saturation factor F_sat / F_lin
+        fx, fy = mu * n_t * g * bx, mu * n_t * g * by
         normal_lat = -s_k * n_t * (p.conicity + s_k * p.eps_over_a * y)
         rail_lat = fy + normal_lat + flange_lat
         lateral = lateral + rail_lat
         # one use of the saturation factor per generalized force
-        yaw = yaw + sat * (-s_k * a * fx_lin + p.f23 * ratio * xi_y)
+        yaw = yaw + n_t * g * (-s_k * a * mu * bx + p.f23 / p.n0 * xi_y)
         spin_moment = spin_moment - r0 * fx
         for key, value in (
             ("tread_normal", n_t),

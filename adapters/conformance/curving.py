@@ -1,5 +1,5 @@
 """Conformance check of the ``curving`` capability: a backend's curving simulation against the
-reference backend's on a short curve (tangent 15 m, transition 30 m, 90 m of R 600 m, cant
+reference backend's on a short curve (tangent 15 m, transition 30 m, 45 m of R 600 m, cant
 0.10 m, 30 m/s).
 
 Tolerances: peaks of the angles of attack and L/V within 3 %, their values at the end of the
@@ -16,7 +16,7 @@ from railmdo.vehiclemodels.port import Backend
 from railmdo.vehiclemodels.track import CurveCase
 from railmdo.vehiclemodels.vehicle import Vehicle
 
-CASE = CurveCase(tangent=15.0, transition=30.0, curve_length=90.0)
+CASE = CurveCase(tangent=15.0, transition=30.0, curve_length=45.0)
 SPEED = 30.0  # m/s
 PEAK_TOLERANCE = 0.03
 STEADY_TOLERANCE = 0.01

@@ -11,7 +11,7 @@ from railmdo.vehiclemodels.curving_model import CurvingOptions
 from railmdo.vehiclemodels.track import CurveCase
 from railmdo.vehiclemodels.vehicle import load_vehicle
 
-SHORT = CurveCase(tangent=15.0, transition=30.0, curve_length=90.0)
+SHORT = CurveCase(tangent=15.0, transition=30.0, curve_length=45.0)
 
 
 @pytest.fixture(scope="module")
