@@ -185,7 +185,11 @@ def build_system(model: CurvingModel):
 
     sensors = []
     for n in nodes:
-        for var in (exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t):
+        for var in (
+            exu.OutputVariableType.Coordinates,
+            exu.OutputVariableType.Coordinates_t,
+            exu.OutputVariableType.Coordinates_tt,
+        ):
             sensors.append(
                 mbs.AddSensor(
                     {
@@ -208,16 +212,27 @@ def settings(model: CurvingModel) -> exu.SimulationSettings:
     ti = s.timeIntegration
     ti.endTime = model.end_time
     ti.numberOfSteps = int(np.ceil(model.end_time / opt.output_interval))  # caps the step
+    # every step is recorded (with accelerations) and interpolated onto the output grid, so that
+    # both routes sample the same instants (the clothoid's ends give millisecond transients)
     ti.verboseMode = 0
     ti.relativeTolerance = opt.rtol
     ti.absoluteTolerance = opt.rtol * 1e-3
-    ti.explicitIntegration.computeEndOfStepAccelerations = False
-    s.solutionSettings.sensorsWritePeriod = opt.output_interval
-    s.solutionSettings.writeSolutionToFile = False
-    s.solutionSettings.writeInitialValues = False
+    s.solution.sensors.writePeriod = 0.0
+    s.solution.file.write = False
+    s.solution.file.writeInitialValues = False
     s.displayStatistics = False
     s.displayComputationTime = False
     return s
+
+
+def _hermite(ts: np.ndarray, y: np.ndarray, dy: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Cubic Hermite interpolation of samples y (with derivatives dy) at times ts onto t."""
+    i = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(ts) - 2)
+    h = (ts[i + 1] - ts[i])[:, None]
+    u = ((t - ts[i])[:, None] / h).clip(0.0, 1.0)
+    h00, h10 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u
+    h01, h11 = -2 * u**3 + 3 * u**2, u**3 - u**2
+    return h00 * y[i] + h10 * h * dy[i] + h01 * y[i + 1] + h11 * h * dy[i + 1]
 
 
 def build(vehicle: Vehicle, case: CurveCase, speed: float, options: CurvingOptions):
@@ -235,18 +250,27 @@ def simulate(
     s = settings(model)
     build_time = time.perf_counter() - t0
     t1 = time.perf_counter()
-    ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.DOPRI5)
+    exu.SetWriteToConsole(False)  # Exudyn's warnings go to stdout: keep it machine-readable
+    try:
+        ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.DOPRI5)
+    finally:
+        exu.SetWriteToConsole(True)
     wall = time.perf_counter() - t1
     if ok is False:
         raise RuntimeError("exudyn curving integration failed")
     data = [mbs.GetSensorStoredData(sn) for sn in sensors]
     n = min(len(d) for d in data)
-    t = data[0][:n, 0]
-    q = np.zeros((n, N_DOF))
-    qd = np.zeros((n, N_DOF))
+    steps = data[0][:n, 0]
+    raw = [np.zeros((n, N_DOF)) for _ in range(3)]  # q, q', q'' at the solver's steps
     for k, dofs in enumerate(NODE_DOFS):
-        q[:, list(dofs)] = data[2 * k][:n, 1:4]
-        qd[:, list(dofs)] = data[2 * k + 1][:n, 1:4]
+        for j in range(3):
+            raw[j][:, list(dofs)] = data[3 * k + j][:n, 1:4]
+    keep = np.concatenate([[True], np.diff(steps) > 0])  # drop repeated samples
+    steps, raw = steps[keep], [r[keep] for r in raw]
+    t = np.arange(0.0, model.end_time + 1e-9, options.output_interval)
+    t = t[t <= steps[-1] + 1e-12]
+    q = _hermite(steps, raw[0], raw[1], t)
+    qd = _hermite(steps, raw[1], raw[2], t)
     # back to the frame coordinates: add each wheelset's track offset
     for w, (iy, ipsi, _) in enumerate(WHEELSET_DOFS):
         tr = model.wheelset_track(w, t)
