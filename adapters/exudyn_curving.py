@@ -220,8 +220,8 @@ def settings(model: CurvingModel) -> exu.SimulationSettings:
     s.solution.sensors.writePeriod = 0.0
     s.solution.file.write = False
     s.solution.file.writeInitialValues = False
-    s.displayStatistics = False
-    s.displayComputationTime = False
+    s.show.statistics = False
+    s.show.computationTime = False
     return s
 
 
@@ -250,11 +250,12 @@ def simulate(
     s = settings(model)
     build_time = time.perf_counter() - t0
     t1 = time.perf_counter()
-    exu.SetWriteToConsole(False)  # Exudyn's warnings go to stdout: keep it machine-readable
+    printing = exu.config.printToConsole
+    exu.config.printToConsole = False  # Exudyn's warnings go to stdout: keep it machine-readable
     try:
         ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.DOPRI5)
     finally:
-        exu.SetWriteToConsole(True)
+        exu.config.printToConsole = printing
     wall = time.perf_counter() - t1
     if ok is False:
         raise RuntimeError("exudyn curving integration failed")
