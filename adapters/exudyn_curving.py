@@ -40,6 +40,9 @@ from railmdo.vehiclemodels.track import CurveCase
 from railmdo.vehiclemodels.vehicle import Vehicle
 
 esym = exu.symbolic
+#: The integrator: explicit and adaptive (an implicit one would need Jacobians of the symbolic
+#: forces, about 10x slower here, see ENGINE_NOTES).
+SOLVER = exu.DynamicSolverType.DOPRI5
 
 #: The 21 coordinates of each node, in node order (car, bogie 1, bogie 2, wheelsets 1-4).
 NODE_DOFS = tuple(BODY_DOFS) + tuple(WHEELSET_DOFS)
@@ -253,7 +256,7 @@ def simulate(
     printing = exu.config.printToConsole
     exu.config.printToConsole = False  # Exudyn's warnings go to stdout: keep it machine-readable
     try:
-        ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.DOPRI5)
+        ok = mbs.SolveDynamic(s, solverType=SOLVER)
     finally:
         exu.config.printToConsole = printing
     wall = time.perf_counter() - t1
@@ -286,7 +289,7 @@ def simulate(
         backend="exudyn",
         wall_time=wall,
         build_time=build_time,
-        solver=f"exudyn DOPRI5 rtol {options.rtol:g}",
+        solver=f"exudyn {SOLVER.name} rtol {options.rtol:g}",
     )
 
 
