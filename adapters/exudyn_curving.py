@@ -100,17 +100,7 @@ class _Recorder:
 
     def add(self, nodes: list, build) -> None:
         n = 3 * len(nodes)
-        zeros = np.zeros((n, n))
-        obj = self.mbs.AddObject(
-            {
-                "objectType": "GenericODE2",
-                "nodeNumbers": nodes,
-                "massMatrix": zeros,
-                "stiffnessMatrix": zeros,
-                "dampingMatrix": zeros,
-                "forceVector": [0.0] * n,
-            }
-        )
+        obj = self.mbs.AddObject({"objectType": "GenericODE2", "nodeNumbers": nodes})
         esym.SetRecording(True)
         t = esym.Real("t", 0.0)
         item = esym.Real("itemNumber", 0)
