@@ -3,6 +3,7 @@
 One module per command group; each has ``add_parser(subparsers)`` and ``run(args) -> int``.
 
 ``railmdo stability``: critical speed of a vehicle with its critical mode and a root-locus plot.
+``railmdo curve``: a vehicle through a curve: angles of attack, L/V, Nadal margins, C_p.
 ``railmdo inertia``: Pinocchio cross-check of a backend's mass matrix (the inertia report).
 ``railmdo ride``: vertical ride quality (A_R, weighted RMS, working spaces) on a stochastic track.
 ``railmdo check``: the conformance suite on a backend (or ``railmdo check study.toml``: validate
@@ -20,17 +21,18 @@ from collections.abc import Sequence
 
 from railmdo.adapters import BackendError
 from railmdo.mdo.checkpoint import CheckpointError
-from railmdo.mdo.rail.cli import backends, checks, ride, stability, study, validate
+from railmdo.mdo.rail.cli import backends, checks, curve, ride, stability, study, validate
 from railmdo.mdo.rail.cli.common import CliError
 from railmdo.mdo.rail.studyfile import StudyFileError
 from railmdo.mdo.store import StoreError
 from railmdo.vehiclemodels.port import CapabilityError
 from railmdo.vehiclemodels.ride import RideInputError
 from railmdo.vehiclemodels.stability import StabilityInputError
+from railmdo.vehiclemodels.track import TrackInputError
 from railmdo.vehiclemodels.vehicle import VehicleError
 
 #: The command modules, in the order ``railmdo --help`` lists them.
-COMMANDS = (study, stability, ride, checks, validate, backends)
+COMMANDS = (study, stability, ride, curve, checks, validate, backends)
 
 #: Exceptions that are user errors: one line on stderr, exit status 2, no traceback.
 USER_ERRORS: tuple[type[BaseException], ...] = (
@@ -43,6 +45,7 @@ USER_ERRORS: tuple[type[BaseException], ...] = (
     BackendError,  # unknown name, an entry point that cannot load, an invalid backend
     StoreError,  # a store that cannot be used: names the file and what to do
     CheckpointError,  # the same for checkpoints (in use, mismatched, unreadable)
+    TrackInputError,
 )
 
 

@@ -34,7 +34,14 @@ def _transformed(m, scale: np.ndarray):
     )
 
 
-class MillimetreCoordinate(ReferenceBackend):
+class LateralReference(ReferenceBackend):
+    """The reference backend declaring only the lateral model: each lateral hole below is
+    shown on it alone (its ride and curving checks would only repeat the reference's)."""
+
+    capabilities = frozenset({Capability.LATERAL})
+
+
+class MillimetreCoordinate(LateralReference):
     name = "mm_coordinate"
 
     def lateral_matrices(self, vehicle):
@@ -43,7 +50,7 @@ class MillimetreCoordinate(ReferenceBackend):
         return _transformed(super().lateral_matrices(vehicle), scale)
 
 
-class DegreeCoordinate(ReferenceBackend):
+class DegreeCoordinate(LateralReference):
     name = "degree_coordinate"
 
     def lateral_matrices(self, vehicle):
@@ -52,7 +59,7 @@ class DegreeCoordinate(ReferenceBackend):
         return _transformed(super().lateral_matrices(vehicle), scale)
 
 
-class FlippedCoordinate(ReferenceBackend):
+class FlippedCoordinate(LateralReference):
     name = "flipped_coordinate"
 
     def lateral_matrices(self, vehicle):
@@ -63,6 +70,7 @@ class FlippedCoordinate(ReferenceBackend):
 
 class DoubledCarbodyInertia(ExudynBackend):
     name = "doubled_inertia"
+    capabilities = frozenset({Capability.LATERAL, Capability.MASS_MATRIX})
 
     def mass_matrix(self, vehicle, configuration=None):
         mm = super().mass_matrix(vehicle, configuration)
@@ -82,18 +90,18 @@ class NonsenseVerticalCurving(ReferenceBackend):
         return {"t": np.zeros(3), "q": np.zeros((3, 21))}
 
 
-class EmptyResultName(ReferenceBackend):
+class EmptyResultName(LateralReference):
     name = "empty_result_name"
 
     def lateral_matrices(self, vehicle):
         return dataclasses.replace(super().lateral_matrices(vehicle), backend="")
 
 
-class EmptyName(ReferenceBackend):
+class EmptyName(LateralReference):
     name = ""
 
 
-class DroppedGyroscopic(ReferenceBackend):
+class DroppedGyroscopic(LateralReference):
     name = "dropped_gyro"
 
     def lateral_matrices(self, vehicle):
@@ -101,7 +109,7 @@ class DroppedGyroscopic(ReferenceBackend):
         return dataclasses.replace(m, C_gyro=np.zeros_like(m.C_gyro))
 
 
-class FlippedF23(ReferenceBackend):
+class FlippedF23(LateralReference):
     name = "flipped_f23"
 
     def lateral_matrices(self, vehicle):
@@ -119,7 +127,7 @@ class FlippedF23(ReferenceBackend):
         return dataclasses.replace(m, K_creep=K, C_creep=C)
 
 
-class FlippedCreepDamping(ReferenceBackend):
+class FlippedCreepDamping(LateralReference):
     name = "flipped_creep_damping"
 
     def lateral_matrices(self, vehicle):
@@ -132,14 +140,14 @@ class DeclaredNotImplemented(ReferenceBackend):
     capabilities = frozenset({Capability.LATERAL, Capability.MASS_MATRIX})
 
 
-class Raising(ReferenceBackend):
+class Raising(LateralReference):
     name = "raising"
 
     def lateral_matrices(self, vehicle):
         raise RuntimeError("solver diverged")
 
 
-class AnswersUndeclared(ReferenceBackend):
+class AnswersUndeclared(LateralReference):
     name = "answers_undeclared"
 
     def mass_matrix(self, vehicle, configuration=None):
@@ -156,7 +164,7 @@ class MissingMethod:
         return dataclasses.replace(ReferenceBackend().lateral_matrices(vehicle), backend=self.name)
 
 
-class ShadowsBuiltin(ReferenceBackend):
+class ShadowsBuiltin(LateralReference):
     name = "exudyn"
 
     def lateral_matrices(self, vehicle):
@@ -313,7 +321,7 @@ def test_every_finding_collected_in_one_report():
     assert report.format().count("\n- ") == len(report.findings)
 
 
-class SwappedLabels(ReferenceBackend):
+class SwappedLabels(LateralReference):
     """Matrices and labels in a consistent but different order (yaw before y on wheelsets)."""
 
     name = "swapped_labels"
@@ -334,6 +342,7 @@ class IgnoresConfiguration(ExudynBackend):
     """The mass matrix at zero, whatever configuration is asked for."""
 
     name = "ignores_configuration"
+    capabilities = frozenset({Capability.LATERAL, Capability.MASS_MATRIX})
 
     def mass_matrix(self, vehicle, configuration=None):
         mm = super().mass_matrix(vehicle)
