@@ -25,6 +25,7 @@ import numpy as np
 from railmdo.vehiclemodels.layout import LATERAL_COORDINATES
 from railmdo.vehiclemodels.port import Backend, Capability, LateralMatrices, require
 from railmdo.vehiclemodels.vehicle import Vehicle, VehicleError
+from scipy.linalg.lapack import dgeev
 from scipy.optimize import brentq, linear_sum_assignment, minimize_scalar
 
 KMH_PER_MS = 3.6
@@ -74,8 +75,10 @@ class StabilityOptions:
         mode (see :meth:`StateMatrixFactory.round_off_bounds`), not by this tolerance.
     track_modes
         Track every branch over the whole grid (root locus, labels per speed). When False, the
-        grid is only bracketed with eigenvalues (no eigenvectors) and the crossing mode is
-        identified at V_c alone: the faster path an optimizer needs.
+        grid is only bracketed with eigenvalues: eigenvectors and per-mode bounds are computed
+        only at the speeds whose signs an a-priori bound leaves open (near the crossing; see
+        :meth:`StateMatrixFactory.values_and_bounds`), and the crossing mode is identified at
+        V_c alone: the faster path an optimizer needs, with the same verdict.
     """
 
     speed_min: float = _option(5.0, "m/s", 0.0, 500.0, strict_low=True)
@@ -122,7 +125,7 @@ class StateMatrixFactory:
     from products computed once.
     """
 
-    def __init__(self, matrices: LateralMatrices) -> None:
+    def __init__(self, matrices: LateralMatrices, screen: bool = False) -> None:
         n = matrices.M.shape[0]
         self.n = n
         mk = np.linalg.solve(
@@ -152,6 +155,19 @@ class StateMatrixFactory:
         self._a = np.zeros((2 * n, 2 * n))
         self._a[:n, n:] = np.eye(n)
         self._a[n:, :n] = -self._minv_k
+        # A rigid-body mode needs |K x| <= sqrt(eps) |K|_F |x| (see _bounds): impossible when
+        # K's smallest singular value is above that, so the screen never meets one.
+        rigid_possible = bool(
+            np.linalg.svd(self._k, compute_uv=False).min() <= math.sqrt(EPS) * self._norm_k
+        )
+        self.screen = bool(screen) and not rigid_possible
+        #: Largest round-off bound of the full solves over eps |A(V)|_F (first pass or final,
+        #: every non-neutral mode): the screen's assumption holds while this is <= SCREEN_FACTOR.
+        self.worst_bound_ratio = 0.0
+        self.full_solves = 0
+        # by speed: Brent's brackets, the crossing and the indeterminacy search revisit speeds
+        self._solved: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._screened: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     def __call__(self, speed: float) -> np.ndarray:
         """A(V) (2n x 2n) for ``speed`` in m/s."""
@@ -168,12 +184,17 @@ class StateMatrixFactory:
         is far larger than what the matrices can resolve. The bounds are
         :meth:`round_off_bounds` of the final pairs.
         """
-        w, v = np.linalg.eig(self(speed))  # numpy returns unit-norm eigenvectors
+        found = self._solved.get(speed)
+        if found is not None:
+            return found
+        a = self(speed)
+        w, v = np.linalg.eig(a)  # numpy returns unit-norm eigenvectors
         n = self.n
         yh = self._left(v)
         x = v[:n].copy()
         b, rigid = self._bounds(speed, w, x, yh, extended=False)
         b[rigid] = np.inf
+        first = b[~rigid].max(initial=0.0)
         open_sign = np.nonzero((np.abs(w.real) <= b) & (b < UNBOUNDED))[0]
         if open_sign.size:
             w = w.copy()
@@ -183,7 +204,47 @@ class StateMatrixFactory:
                 bi = self._bounds(speed, np.array([lam]), xi[:, None], yh[i : i + 1])[0][0]
                 if bi < b[i] and abs(lam - w[i]) <= b[i]:  # the same eigenvalue, better known
                     w[i], b[i] = lam, bi
+        self.full_solves += 1
+        worst = max(first, b[~rigid].max(initial=0.0)) / (EPS * np.linalg.norm(a))
+        self.worst_bound_ratio = max(self.worst_bound_ratio, float(worst))
+        for array in (w, v, b):
+            array.flags.writeable = False  # cached: shared by every caller at this speed
+        self._solved[speed] = w, v, b
         return w, v, b
+
+    def values_and_bounds(self, speed: float, tolerance: float = 0.0) -> tuple[np.ndarray, ...]:
+        """Eigenvalues and round-off bounds (1/s) at ``speed``: what the verdict needs.
+
+        Without :attr:`screen` this is :meth:`solve` without the eigenvectors. With it (the
+        V_c-only path) the eigenvalues come first alone (``eigvals``, no eigenvectors) with the
+        a-priori bound ``G = SCREEN_FACTOR eps |A(V)|_F`` for every mode; when no real part lies
+        within G of 0 or of ``tolerance``, that settles every sign the per-mode bounds would,
+        and G is returned as every mode's bound. Otherwise (near the crossing, or a near-neutral
+        mode) the speed is solved in full. G is no theorem (an eigenvalue's error is its
+        condition number times the backward error), but the per-mode bounds measured at most
+        0.82 eps |A|_F on the presets, random designs and stiff models (1e5 times less than
+        G), and every full solve checks it (:attr:`worst_bound_ratio`).
+        """
+        found = self._solved.get(speed)
+        if found is not None:
+            return found[0], found[2]
+        if self.screen:
+            key = (speed, tolerance)
+            if key in self._screened:
+                return self._screened[key]
+            a = self(speed)
+            wr, wi, _, _, info = dgeev(a, compute_vl=0, compute_vr=0, overwrite_a=1)
+            if info > 0:
+                raise np.linalg.LinAlgError("Eigenvalues did not converge")
+            g = SCREEN_FACTOR * EPS * float(np.linalg.norm(a))
+            if min(np.abs(wr).min(), np.abs(wr - tolerance).min()) > g:
+                w = wr + 1j * wi
+                b = np.full(w.shape, g)
+                w.flags.writeable = b.flags.writeable = False
+                self._screened[key] = w, b
+                return w, b
+        w, _, b = self.solve(speed)
+        return w, b
 
     def round_off_bounds(self, speed: float, values: np.ndarray, vectors: np.ndarray) -> np.ndarray:
         """How far each computed eigenvalue may lie from the model's true one (1/s), per mode.
@@ -295,11 +356,21 @@ class StateMatrixFactory:
         out. A mode whose |lambda| is within its bound is not neutral: nothing is known of it,
         so its growth stays possible (and the verdict open).
         """
-        w, _, b = self.solve(speed)
+        w, b = self.values_and_bounds(speed, tolerance)
         return _growth(w, b, tolerance, margin)
+
+    @property
+    def screen_held(self) -> bool:
+        """True when every full solve so far met the screen's assumption (bounds <= G)."""
+        return self.worst_bound_ratio <= SCREEN_FACTOR
 
 
 EPS = float(np.finfo(float).eps)
+#: The screen's a-priori bound is this many eps |A(V)|_F (see
+#: :meth:`StateMatrixFactory.values_and_bounds`): per-mode bounds measured up to 0.82 of
+#: eps |A|_F, and G stays far below the real parts the grid meets (1e-3 1/s and more on the
+#: presets: G is 4e-6 1/s there).
+SCREEN_FACTOR = 1e5
 #: The bound of a mode first-order theory cannot bound (denominator 0): its sign is open.
 UNBOUNDED = float(np.finfo(float).max)
 #: Newton steps of the refinement; it converges quadratically, so a few suffice when it can.
@@ -308,10 +379,16 @@ REFINE_STEPS = 4
 
 def _growth(values: np.ndarray, bounds: np.ndarray, tolerance: float, margin: float) -> float:
     """See :meth:`StateMatrixFactory.growth`; -1e300 when every mode is neutral (bound inf)."""
+    return float(_growths(values, bounds, tolerance, margin))
+
+
+def _growths(values: np.ndarray, bounds: np.ndarray, tolerance: float, margin: float):
+    """:func:`_growth` over the last axis: one growth per speed of (n_speeds, modes) arrays."""
     live = np.isfinite(bounds)
-    if not live.any():
-        return -1e300
-    return float((values.real[live] + margin * bounds[live]).max() - tolerance)
+    with np.errstate(invalid="ignore"):
+        shifted = np.where(live, values.real + margin * np.where(live, bounds, 0.0), -np.inf)
+    top = shifted.max(axis=-1)
+    return np.where(live.any(axis=-1), top - tolerance, -1e300)
 
 
 def _match(
@@ -462,7 +539,8 @@ class StabilityResult:
     tracked : False when computed with ``track_modes=False``: eigenvalues per speed are then
         sorted by real part (not branches) and labels are empty
     real_part_bounds : (n_speeds, 34) 1/s, how far round-off may have moved each eigenvalue
-        (see :meth:`StateMatrixFactory.round_off_bounds`), or None
+        (see :meth:`StateMatrixFactory.round_off_bounds`), or None; untracked, a speed the
+        eigenvalue screen settled carries the screen's larger a-priori bound for every mode
     indeterminate_range : ``(low, high)`` m/s when round-off prevents a verdict: instability is
         possible from ``low`` and certain from ``high`` (None: not certain anywhere in the
         range); ``critical_speed`` is then None. None when the verdict stands.
@@ -731,10 +809,8 @@ def _indeterminate_range(
     tol, dv = options.real_part_tolerance, options.speed_tolerance
 
     def grid(margin: float) -> dict[float, float]:
-        return {
-            float(v): _growth(w, b, tol, margin)
-            for v, w, b in zip(speeds, values, bounds, strict=True)
-        }
+        growth = _growths(values, bounds, tol, margin)
+        return dict(zip(map(float, speeds), map(float, growth), strict=True))
 
     possible, certain = grid(+1.0), grid(-1.0)
     if estimate is not None:
@@ -770,6 +846,9 @@ def analyse(
     computed growth crosses zero. When the bounds leave the crossing open by more than
     ``speed_tolerance`` (a badly conditioned, e.g. very stiff, model) no V_c is given: the
     result is ``indeterminate`` with the speed range where round-off prevents a verdict.
+    Untracked (``track_modes=False``), speeds whose signs the eigenvalues alone settle skip the
+    eigenvectors (:meth:`StateMatrixFactory.values_and_bounds`); should a full solve on the way
+    find a bound beyond the screen's, the analysis is repeated with every speed in full.
     """
     if options is None:
         options = StabilityOptions()
@@ -778,18 +857,35 @@ def analyse(
             f"options: must be a StabilityOptions (got {type(options).__name__}); e.g. "
             f"StabilityOptions(speed_min=5, speed_max=150)"
         )
-    factory = StateMatrixFactory(matrices)
+    screened = not options.track_modes
+    result, factory = _analyse(matrices, options, vehicle_name, conicity, screened)
+    if factory.screen and not factory.screen_held:
+        # a mode's bound exceeded the screen's G: settle every speed in full instead
+        result, _ = _analyse(matrices, options, vehicle_name, conicity, False)
+    return result
+
+
+def _analyse(
+    matrices: LateralMatrices,
+    options: StabilityOptions,
+    vehicle_name: str,
+    conicity: float | None,
+    screen: bool,
+) -> tuple[StabilityResult, StateMatrixFactory]:
+    """:func:`analyse` with or without the eigenvalue screen; also returns the factory, whose
+    :attr:`~StateMatrixFactory.screen_held` says whether the screen's assumption held."""
+    factory = StateMatrixFactory(matrices, screen=screen)
     speeds = options.speeds
     tol = options.real_part_tolerance
     if options.track_modes:
         values, vectors, bounds = _track(factory, speeds)
     else:
         vectors = None
-        solved = [factory.solve(float(v))[::2] for v in speeds]
+        solved = [factory.values_and_bounds(float(v), tol) for v in speeds]
         order = [np.argsort(-w.real, kind="stable") for w, _ in solved]
         values = np.array([w[o] for (w, _), o in zip(solved, order, strict=True)])
         bounds = np.array([b[o] for (_, b), o in zip(solved, order, strict=True)])
-    growth = np.array([_growth(w, b, tol, 0.0) for w, b in zip(values, bounds, strict=True)])
+    growth = _growths(values, bounds, tol, 0.0)
     first = _first_unstable(factory, speeds, growth, options)
     critical = mode = freq = branch = None
     if first is not None and first[1] != speeds[0]:
@@ -810,7 +906,7 @@ def analyse(
         top = int(np.argmax(np.where(live, w.real + 1e-12 * np.sign(w.imag), -np.inf)))
         if w[top].imag < 0:  # its upper half-plane member
             top = int(np.argmin(np.abs(w - w[top].conjugate())))
-        at_vc = np.linalg.eigvals(factory(critical))
+        at_vc = factory.values_and_bounds(critical, tol)[0]  # Brent's last evaluation
         w_c = at_vc[int(np.argmin(np.abs(at_vc - w[top])))]
         if vectors is not None:  # which tracked branch it continues
             k = int(np.searchsorted(speeds, critical))
@@ -818,7 +914,11 @@ def analyse(
             branch = int(np.nonzero(perm == top)[0][0])
         mode = str(mode_labels(w[top : top + 1], v[:, top : top + 1], matrices.M, past)[0])
         freq = abs(w_c.imag) / (2 * np.pi)
-    return StabilityResult(
+    if factory.screen and factory.full_solves == 0:
+        # the screen settled every speed: check its assumption on one full solve, at the
+        # speed where the growth comes closest to zero
+        factory.solve(float(speeds[int(np.argmin(np.abs(growth)))]))
+    result = StabilityResult(
         vehicle=vehicle_name,
         backend=matrices.backend,
         speeds=speeds,
@@ -837,6 +937,7 @@ def analyse(
         real_part_bounds=bounds,
         indeterminate_range=undecided,
     )
+    return result, factory
 
 
 def critical_speed(
