@@ -587,6 +587,16 @@ class StabilityResult:
         return mode_labels(self.eigenvalues, self.eigenvectors, self.mass_matrix, self.speeds)
 
     @property
+    def growth_rates(self) -> np.ndarray:
+        """Per speed (n_speeds,), 1/s: the largest real part of the non-neutral modes less
+        ``real_part_tolerance``, the rule that defines V_c (positive: unstable). Neutral modes
+        (rigid-body modes, bound ``inf``) are left out; -1e300 where every mode is neutral."""
+        bounds = self.real_part_bounds
+        if bounds is None:
+            bounds = np.zeros(self.eigenvalues.shape)
+        return _growths(self.eigenvalues, bounds, self.options.real_part_tolerance, 0.0)
+
+    @property
     def critical_speed_kmh(self) -> float | None:
         """V_c in km/h, or None."""
         return None if self.critical_speed is None else self.critical_speed * KMH_PER_MS

@@ -6,9 +6,10 @@ the vehicle of that design and runs one objective-oriented model on it, on its f
 - :class:`StabilityDiscipline`: lateral stability (17 DOF), ``critical_speed`` V_c in m/s
   (maximized) from :func:`~railmdo.vehiclemodels.stability.critical_speed` with
   ``track_modes=False``, and the constraint ``growth_at_min_speed`` (1/s, feasible when
-  ``<= 0``): the largest real part of the eigenvalues at the lowest speed of the range, less
-  the analysis' instability threshold, so that a design already unstable at the lowest speed
-  is infeasible (eq. 14: Re(mu_i) <= 0 below V_c).
+  ``<= 0``): the analysis' own growth at the lowest speed of the range (its largest real part
+  of a non-neutral mode less ``real_part_tolerance``, the rule that defines V_c), so that a
+  design already unstable at the lowest speed is infeasible (eq. 14: Re(mu_i) <= 0 below V_c).
+  A design whose verdict round-off leaves open (indeterminate) is an ``AnalysisError``.
 - :class:`RideDiscipline`: vertical ride (36 DOF), ``ride_index`` A_R of eq. 15 (minimized).
 - :class:`CurvingDiscipline`: curving (21 DOF), ``curving_index`` C_p of eq. 16 (minimized),
   normalized by the nominal design's angles of attack and L/V ratios on the same case.
@@ -110,7 +111,9 @@ class StabilityDiscipline(_VehicleDiscipline):
 
     A design stable over the whole speed range gets ``critical_speed = speed_max`` (a lower
     bound of its V_c: widen the range if designs reach it); a design unstable at the lowest
-    speed gets ``critical_speed = speed_min`` and a positive ``growth_at_min_speed``.
+    speed gets ``critical_speed = speed_min`` and a positive ``growth_at_min_speed``. A design
+    whose V_c round-off in its matrices leaves open (``verdict == "indeterminate"``, e.g. very
+    stiff springs) fails with an :class:`AnalysisError` giving the result's verdict line.
     """
 
     options: StabilityOptions = field(default_factory=lambda: StabilityOptions(track_modes=False))
@@ -131,10 +134,9 @@ class StabilityDiscipline(_VehicleDiscipline):
             result = critical_speed(vehicle, backend, self.options)
         except Exception as exc:  # noqa: BLE001 - every solver failure is recorded
             raise _failure(self.name, inputs, exc) from exc
-        w = result.eigenvalues[0]
-        # the same threshold as the analysis' growth (round-off on neutral modes is not
-        # instability): max(tolerance, 1e-8 max|lambda|)
-        growth = float(w.real.max() - max(self.options.real_part_tolerance, 1e-8 * abs(w).max()))
+        if result.indeterminate:  # no number to optimize on: recorded with the reason
+            raise AnalysisError(inputs, f"{self.name}: {result.summary().splitlines()[-1]}")
+        growth = float(result.growth_rates[0])  # per mode, the rule that defines V_c
         if result.critical_speed is not None:
             vc = result.critical_speed
         elif result.unstable_at_start:

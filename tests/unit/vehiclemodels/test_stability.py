@@ -245,3 +245,15 @@ def test_split_double_zero_of_a_free_pair_is_neutral():
     r = analyse(m, StabilityOptions(5, 30))
     assert r.verdict == "stable", r.summary()
     assert np.isinf(r.real_part_bounds[0]).sum() == 2  # the pair, marked neutral
+
+
+@pytest.mark.parametrize("track", [True, False])
+def test_growth_rates_follow_the_rule_that_defines_the_critical_speed(matrices, track):
+    r = analyse(matrices, StabilityOptions(track_modes=track))
+    growth = r.growth_rates
+    assert growth.shape == r.speeds.shape
+    assert np.all(growth[r.speeds < r.critical_speed] < 0)
+    assert np.all(growth[r.speeds > r.critical_speed] > 0)
+    # away from the crossing it is the largest real part less the tolerance
+    expected = r.eigenvalues.real.max(axis=1) - r.options.real_part_tolerance
+    np.testing.assert_allclose(growth, expected, rtol=1e-9, atol=1e-12)

@@ -5,6 +5,7 @@ import pickle
 
 import numpy as np
 import pytest
+from railmdo.mdo.discipline import AnalysisError
 from railmdo.mdo.rail.disciplines import StabilityDiscipline
 from railmdo.mdo.rail.report import direction, failure_reasons, position, sharing
 from railmdo.mdo.store import Evaluation
@@ -44,6 +45,48 @@ def test_a_design_stable_over_the_range_gets_the_range_top():
     d = StabilityDiscipline(VEHICLE, NAMES, options=StabilityOptions(speed_max=60.0))
     out = d.evaluate(nominal(d))
     assert out["critical_speed"] == 60.0 and out["growth_at_min_speed"] < 0
+
+
+def _stiff(k: float):
+    return VEHICLE.replace(**{"primary.kx": k, "primary.ky": k, "primary.kz": k})
+
+
+def test_growth_at_min_speed_is_the_analysis_per_mode_growth():
+    """Second route: the full per-mode growth (eigenvectors, bounds, refinement) of the design's
+    matrices from the reference backend at the lowest speed."""
+    from railmdo.vehiclemodels.stability import StateMatrixFactory
+
+    options = StabilityOptions(speed_min=30.0, speed_max=120.0)
+    d = StabilityDiscipline(VEHICLE, NAMES, options=options)
+    x = nominal(d)
+    x["k1y"] *= 0.85
+    vehicle = d.design_vehicle(x)
+    matrices = railmdo.get_backend("reference").lateral_matrices(vehicle)
+    expected = StateMatrixFactory(matrices).growth(30.0, options.real_part_tolerance)
+    # exudyn and reference eigenvalues agree to 1e-8 relative (docs/physics.md)
+    assert d.evaluate(x)["growth_at_min_speed"] == pytest.approx(expected, rel=1e-7)
+
+
+def test_slow_mode_growth_under_the_old_threshold_is_infeasible():
+    """Issue 7: primary 1e16 N/m is unstable at 8 m/s (Re +0.0031 1/s on a 0.44 Hz mode) while
+    the former threshold 1e-8 max|lambda| was 0.070 1/s, so the constraint said feasible."""
+    d = StabilityDiscipline(
+        _stiff(1e16), NAMES, options=StabilityOptions(speed_min=8.0, speed_max=14.0)
+    )
+    out = d.evaluate(nominal(d))
+    assert 0.001 < out["growth_at_min_speed"] < 0.07
+    assert out["critical_speed"] == 8.0
+
+
+def test_an_indeterminate_verdict_is_an_analysis_error_with_its_reason():
+    """Primary 1e18 N/m: round-off in the matrices leaves V_c open (docs/physics.md table)."""
+    d = StabilityDiscipline(_stiff(1e18), NAMES)
+    with pytest.raises(AnalysisError) as info:
+        d.evaluate(nominal(d))
+    reason = info.value.reason
+    assert reason.startswith("stability: critical speed: cannot be determined to 0.01 m/s")
+    assert "round-off" in reason and "\n" not in reason
+    assert info.value.design == nominal(d)
 
 
 def test_the_discipline_reads_its_design_variables():
