@@ -3,7 +3,9 @@
 One evaluation = model build, linearization (three passes for Exudyn), mode tracking on the
 speed grid, Brent refinement of V_c. "V_c only" brackets the grid with eigenvalues alone and
 identifies the crossing mode at V_c (``StabilityOptions(track_modes=False)``): the path an
-optimizer needs. All cases run interleaved, round-robin, in one process on one core, so that the
+optimizer needs; its eigenvalue screen settles most speeds with ``eigvals`` alone, so its floor
+is about n_speeds + 5 eigvals (0.6 eig each) plus two full solves.
+All cases run interleaved, round-robin, in one process on one core, so that the
 machine's bursts of noise hit them alike; the figures are medians, the ratios are of medians.
 Run: ``python benchmarks/stability.py [rounds] [--backend NAME]``: NAME is any installed backend
 (default exudyn), timed against the reference backend.
@@ -44,6 +46,7 @@ def main(rounds: int = 200, backend: str = "exudyn") -> None:
     for name, b in backends.items():
         cases[f"{name}: build + linearize"] = lambda b=b: b.lateral_matrices(vehicle)
         cases[f"{name}: analysis, tracked"] = lambda m=matrices[name]: analyse(m, full)
+        cases[f"{name}: analysis, V_c only"] = lambda m=matrices[name]: analyse(m, fast)
         cases[f"{name}: total, tracked"] = lambda b=b: critical_speed(vehicle, b, full)
         cases[f"{name}: total, V_c only"] = lambda b=b: critical_speed(vehicle, b, fast)
     times: dict[str, list[float]] = {k: [] for k in cases}

@@ -139,6 +139,7 @@ class StateMatrixFactory:
         )
         self._M, self._k_parts = matrices.M, (matrices.K0, matrices.K_creep)
         self._k = matrices.K0 + matrices.K_creep
+        self._minv = np.linalg.inv(matrices.M)  # M is symmetric: M^-T = M^-1
         self._norm_k = float(np.linalg.norm(self._k))
         ext = np.longdouble
         self._ext = (
@@ -152,15 +153,19 @@ class StateMatrixFactory:
         self._abs_c0, self._abs_cc, self._abs_cg = (
             np.abs(m) for m in (matrices.C0, matrices.C_creep, matrices.C_gyro)
         )
+        self._stack = np.vstack([self._M, self._c0, self._cc, self._cg, self._k])
+        self._abs_stack = np.vstack(
+            [self._abs_m, self._abs_c0, self._abs_cc, self._abs_cg, self._abs_k]
+        )
         self._a = np.zeros((2 * n, 2 * n))
         self._a[:n, n:] = np.eye(n)
         self._a[n:, :n] = -self._minv_k
         # A rigid-body mode needs |K x| <= sqrt(eps) |K|_F |x| (see _bounds): impossible when
         # K's smallest singular value is above that, so the screen never meets one.
-        rigid_possible = bool(
+        self.rigid_possible = bool(
             np.linalg.svd(self._k, compute_uv=False).min() <= math.sqrt(EPS) * self._norm_k
         )
-        self.screen = bool(screen) and not rigid_possible
+        self.screen = bool(screen) and not self.rigid_possible
         #: Largest round-off bound of the full solves over eps |A(V)|_F (first pass or final,
         #: every non-neutral mode): the screen's assumption holds while this is <= SCREEN_FACTOR.
         self.worst_bound_ratio = 0.0
@@ -188,9 +193,8 @@ class StateMatrixFactory:
         if found is not None:
             return found
         a = self(speed)
-        w, v = np.linalg.eig(a)  # numpy returns unit-norm eigenvectors
+        w, v, yh = self._eig(a)
         n = self.n
-        yh = self._left(v)
         x = v[:n].copy()
         b, rigid = self._bounds(speed, w, x, yh, extended=False)
         b[rigid] = np.inf
@@ -268,6 +272,26 @@ class StateMatrixFactory:
         bounds[rigid] = np.inf
         return bounds
 
+    def _eig(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eigenvalues, unit right eigenvectors (columns, as ``np.linalg.eig``) and the left
+        eigenvectors y^H (rows) of the quadratic problem, from one LAPACK ``dgeev`` call.
+
+        A's left eigenvector l (l A = lambda l) gives y^H = l_2 M^-1 (l_2: its velocity part);
+        the bounds are invariant to the scale of y, so LAPACK's unit-norm l serves as it is
+        (no V^-1). A complex pair comes from LAPACK as the real and imaginary parts in two
+        columns."""
+        wr, wi, vl, vr, info = dgeev(a, compute_vl=1, compute_vr=1, overwrite_a=1)
+        if info > 0:
+            raise np.linalg.LinAlgError("Eigenvalues did not converge")
+        w = wr + 1j * wi
+        v, left = vr.astype(complex), vl.astype(complex)
+        pairs = np.nonzero(wi > 0)[0]
+        for m, mr in ((v, vr), (left, vl)):
+            m[:, pairs] += 1j * mr[:, pairs + 1]
+            m[:, pairs + 1] = m[:, pairs].conj()
+        yh = left[self.n :].conj().T @ self._minv
+        return w, v, yh
+
     def _left(self, vectors: np.ndarray) -> np.ndarray:
         """Left eigenvectors y^H (rows) of the quadratic problem from the state eigenvectors:
         row i of V^-1 is A's left eigenvector l_i (scaled to l_i v_i = 1), and y^H = l_2 M^-1
@@ -293,24 +317,29 @@ class StateMatrixFactory:
 
         ``extended=False`` evaluates the residual in double: cheaper, and larger than the
         extended one by the rounding it adds (a safe first pass)."""
-        c = self._c0 + self._cc / speed + speed * self._cg
-        abs_c = self._abs_c0 + self._abs_cc / speed + speed * self._abs_cg
-        mx, cx, kx = self._M @ x, c @ x, self._k @ x
+        n, m = x.shape
+        # M, C0, C_creep, C_gyro, K times x (and their moduli times |x|) in one product each
+        p = (self._stack @ x.real + 1j * (self._stack @ x.imag)).reshape(5, n, m)
+        mx, cx, kx = p[0], p[1] + p[2] / speed + speed * p[3], p[4]
         ax, mag = np.abs(x), np.abs(values)
+        q = (self._abs_stack @ ax).reshape(5, n, m)
         if extended:
             residual = np.abs(self._residual(speed, values, x)).astype(float)
         else:
             residual = np.abs(mx * values**2 + cx * values + kx)
-        data = mag**2 * (self._abs_m @ ax) + mag * (abs_c @ ax) + self._abs_k @ ax
+        data = mag**2 * q[0] + mag * (q[1] + q[2] / speed + speed * q[3]) + q[4]
         # row i of yh with column i of the products: the per-mode scalars of the bound
         num = (np.abs(yh) * (residual + EPS * data).T).sum(axis=1)
         den = np.abs((yh * (2 * values * mx + cx).T).sum(axis=1))
         with np.errstate(all="ignore"):
             bounds = num / den
-        size = math.sqrt(EPS) * np.sqrt((ax**2).sum(axis=0))
-        rigid = (np.sqrt((np.abs(kx) ** 2).sum(axis=0)) <= size * self._norm_k) & (
-            np.sqrt((np.abs(cx) ** 2).sum(axis=0)) <= size * np.linalg.norm(c)
-        )
+        rigid = np.zeros(m, bool)
+        if self.rigid_possible:
+            c = self._c0 + self._cc / speed + speed * self._cg
+            size = math.sqrt(EPS) * np.sqrt((ax**2).sum(axis=0))
+            rigid = (np.sqrt((np.abs(kx) ** 2).sum(axis=0)) <= size * self._norm_k) & (
+                np.sqrt((np.abs(cx) ** 2).sum(axis=0)) <= size * np.linalg.norm(c)
+            )
         return np.where(np.isfinite(bounds), bounds, UNBOUNDED), rigid
 
     def _residual(self, speed: float, values: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -856,9 +885,11 @@ def analyse(
     computed growth crosses zero. When the bounds leave the crossing open by more than
     ``speed_tolerance`` (a badly conditioned, e.g. very stiff, model) no V_c is given: the
     result is ``indeterminate`` with the speed range where round-off prevents a verdict.
-    Untracked (``track_modes=False``), speeds whose signs the eigenvalues alone settle skip the
-    eigenvectors (:meth:`StateMatrixFactory.values_and_bounds`); should a full solve on the way
-    find a bound beyond the screen's, the analysis is repeated with every speed in full.
+    Speeds whose signs the eigenvalues alone settle skip the eigenvectors
+    (:meth:`StateMatrixFactory.values_and_bounds`): the grid speeds when untracked
+    (``track_modes=False``), Brent's iterates and the indeterminacy search always (tracked, the
+    grid keeps its eigenvectors and per-mode bounds). Should a full solve on the way find a
+    bound beyond the screen's, the analysis is repeated with every speed in full.
     """
     if options is None:
         options = StabilityOptions()
@@ -867,8 +898,7 @@ def analyse(
             f"options: must be a StabilityOptions (got {type(options).__name__}); e.g. "
             f"StabilityOptions(speed_min=5, speed_max=150)"
         )
-    screened = not options.track_modes
-    result, factory = _analyse(matrices, options, vehicle_name, conicity, screened)
+    result, factory = _analyse(matrices, options, vehicle_name, conicity, True)
     if factory.screen and not factory.screen_held:
         # a mode's bound exceeded the screen's G: settle every speed in full instead
         result, _ = _analyse(matrices, options, vehicle_name, conicity, False)

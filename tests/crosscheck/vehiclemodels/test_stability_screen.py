@@ -5,7 +5,8 @@ The screen settles a speed from the eigenvalues alone when no real part lies wit
 a-priori bound G = SCREEN_FACTOR eps |A(V)|_F of 0 or of the tolerance. Second route: the tracked
 analysis and the untracked one without the screen, on both presets (both backends), random
 designs within +-20 % on the 29 design variables (the feasible ones: 93 % of the box breaks the
-inertia triangle inequality), and the stiff-primary table of issue 7 (1e12 ... 1e20 N/m).
+inertia triangle inequality), and the stiff-primary table of issue 7 (1e12 ... 1e20 N/m). The
+tracked analysis screens its off-grid speeds (Brent, the indeterminacy search) the same way.
 Required: the same verdict, V_c within the 0.01 m/s tolerance, the same critical mode; the same
 indeterminate range within the tolerance.
 """
@@ -64,8 +65,8 @@ def _check(matrices: LateralMatrices, options: StabilityOptions) -> StateMatrixF
     tracked = StabilityOptions(**{**options.__dict__, "track_modes": True})
     fast, factory = stability._analyse(matrices, untracked, "", None, True)
     assert factory.screen_held
-    full_untracked, _ = stability._analyse(matrices, untracked, "", None, False)
-    _same(fast, full_untracked)
+    for options in (untracked, tracked):  # every speed in full, with and without tracking
+        _same(fast, stability._analyse(matrices, options, "", None, False)[0])
     _same(fast, analyse(matrices, tracked))
     _same(analyse(matrices, untracked), fast)  # the public route gives the screened result
     return factory
