@@ -160,6 +160,9 @@ class StateMatrixFactory:
         self._a = np.zeros((2 * n, 2 * n))
         self._a[:n, n:] = np.eye(n)
         self._a[n:, :n] = -self._minv_k
+        if not (np.isfinite(mk).all() and np.isfinite(self._minv).all()):
+            # LAPACK is called without numpy's check: refuse here, as np.linalg.eig would
+            raise np.linalg.LinAlgError("Array must not contain infs or NaNs")
         # A rigid-body mode needs |K x| <= sqrt(eps) |K|_F |x| (see _bounds): impossible when
         # K's smallest singular value is above that, so the screen never meets one.
         self.rigid_possible = bool(

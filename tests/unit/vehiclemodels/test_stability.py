@@ -257,3 +257,11 @@ def test_growth_rates_follow_the_rule_that_defines_the_critical_speed(matrices, 
     # away from the crossing it is the largest real part less the tolerance
     expected = r.eigenvalues.real.max(axis=1) - r.options.real_part_tolerance
     np.testing.assert_allclose(growth, expected, rtol=1e-9, atol=1e-12)
+
+
+def test_non_finite_matrices_are_a_linalg_error(matrices):
+    import dataclasses
+
+    bad = dataclasses.replace(matrices, C0=matrices.C0 * np.nan)
+    with pytest.raises(np.linalg.LinAlgError, match="infs or NaNs"):
+        analyse(bad, StabilityOptions(track_modes=False))
