@@ -25,6 +25,7 @@ import numpy as np
 from railmdo.vehiclemodels.layout import LATERAL_COORDINATES
 from railmdo.vehiclemodels.port import Backend, Capability, LateralMatrices, require
 from railmdo.vehiclemodels.vehicle import Vehicle, VehicleError
+from scipy.linalg.lapack import dgeev
 from scipy.optimize import brentq, linear_sum_assignment, minimize_scalar
 
 KMH_PER_MS = 3.6
@@ -74,8 +75,10 @@ class StabilityOptions:
         mode (see :meth:`StateMatrixFactory.round_off_bounds`), not by this tolerance.
     track_modes
         Track every branch over the whole grid (root locus, labels per speed). When False, the
-        grid is only bracketed with eigenvalues (no eigenvectors) and the crossing mode is
-        identified at V_c alone: the faster path an optimizer needs.
+        grid is only bracketed with eigenvalues: eigenvectors and per-mode bounds are computed
+        only at the speeds whose signs an a-priori bound leaves open (near the crossing; see
+        :meth:`StateMatrixFactory.values_and_bounds`), and the crossing mode is identified at
+        V_c alone: the faster path an optimizer needs, with the same verdict.
     """
 
     speed_min: float = _option(5.0, "m/s", 0.0, 500.0, strict_low=True)
@@ -122,7 +125,7 @@ class StateMatrixFactory:
     from products computed once.
     """
 
-    def __init__(self, matrices: LateralMatrices) -> None:
+    def __init__(self, matrices: LateralMatrices, screen: bool = False) -> None:
         n = matrices.M.shape[0]
         self.n = n
         mk = np.linalg.solve(
@@ -136,6 +139,7 @@ class StateMatrixFactory:
         )
         self._M, self._k_parts = matrices.M, (matrices.K0, matrices.K_creep)
         self._k = matrices.K0 + matrices.K_creep
+        self._minv = np.linalg.inv(matrices.M)  # M is symmetric: M^-T = M^-1
         self._norm_k = float(np.linalg.norm(self._k))
         ext = np.longdouble
         self._ext = (
@@ -149,9 +153,29 @@ class StateMatrixFactory:
         self._abs_c0, self._abs_cc, self._abs_cg = (
             np.abs(m) for m in (matrices.C0, matrices.C_creep, matrices.C_gyro)
         )
+        self._stack = np.vstack([self._M, self._c0, self._cc, self._cg, self._k])
+        self._abs_stack = np.vstack(
+            [self._abs_m, self._abs_c0, self._abs_cc, self._abs_cg, self._abs_k]
+        )
         self._a = np.zeros((2 * n, 2 * n))
         self._a[:n, n:] = np.eye(n)
         self._a[n:, :n] = -self._minv_k
+        if not (np.isfinite(mk).all() and np.isfinite(self._minv).all()):
+            # LAPACK is called without numpy's check: refuse here, as np.linalg.eig would
+            raise np.linalg.LinAlgError("Array must not contain infs or NaNs")
+        # A rigid-body mode needs |K x| <= sqrt(eps) |K|_F |x| (see _bounds): impossible when
+        # K's smallest singular value is above that, so the screen never meets one.
+        self.rigid_possible = bool(
+            np.linalg.svd(self._k, compute_uv=False).min() <= math.sqrt(EPS) * self._norm_k
+        )
+        self.screen = bool(screen) and not self.rigid_possible
+        #: Largest round-off bound of the full solves over eps |A(V)|_F (first pass or final,
+        #: every non-neutral mode): the screen's assumption holds while this is <= SCREEN_FACTOR.
+        self.worst_bound_ratio = 0.0
+        self.full_solves = 0
+        # by speed: Brent's brackets, the crossing and the indeterminacy search revisit speeds
+        self._solved: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._screened: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     def __call__(self, speed: float) -> np.ndarray:
         """A(V) (2n x 2n) for ``speed`` in m/s."""
@@ -168,12 +192,16 @@ class StateMatrixFactory:
         is far larger than what the matrices can resolve. The bounds are
         :meth:`round_off_bounds` of the final pairs.
         """
-        w, v = np.linalg.eig(self(speed))  # numpy returns unit-norm eigenvectors
+        found = self._solved.get(speed)
+        if found is not None:
+            return found
+        a = self(speed)
+        w, v, yh = self._eig(a)
         n = self.n
-        yh = self._left(v)
         x = v[:n].copy()
         b, rigid = self._bounds(speed, w, x, yh, extended=False)
         b[rigid] = np.inf
+        first = b[~rigid].max(initial=0.0)
         open_sign = np.nonzero((np.abs(w.real) <= b) & (b < UNBOUNDED))[0]
         if open_sign.size:
             w = w.copy()
@@ -183,7 +211,47 @@ class StateMatrixFactory:
                 bi = self._bounds(speed, np.array([lam]), xi[:, None], yh[i : i + 1])[0][0]
                 if bi < b[i] and abs(lam - w[i]) <= b[i]:  # the same eigenvalue, better known
                     w[i], b[i] = lam, bi
+        self.full_solves += 1
+        worst = max(first, b[~rigid].max(initial=0.0)) / (EPS * np.linalg.norm(a))
+        self.worst_bound_ratio = max(self.worst_bound_ratio, float(worst))
+        for array in (w, v, b):
+            array.flags.writeable = False  # cached: shared by every caller at this speed
+        self._solved[speed] = w, v, b
         return w, v, b
+
+    def values_and_bounds(self, speed: float, tolerance: float = 0.0) -> tuple[np.ndarray, ...]:
+        """Eigenvalues and round-off bounds (1/s) at ``speed``: what the verdict needs.
+
+        Without :attr:`screen` this is :meth:`solve` without the eigenvectors. With it (the
+        V_c-only path) the eigenvalues come first alone (``eigvals``, no eigenvectors) with the
+        a-priori bound ``G = SCREEN_FACTOR eps |A(V)|_F`` for every mode; when no real part lies
+        within G of 0 or of ``tolerance``, that settles every sign the per-mode bounds would,
+        and G is returned as every mode's bound. Otherwise (near the crossing, or a near-neutral
+        mode) the speed is solved in full. G is no theorem (an eigenvalue's error is its
+        condition number times the backward error), but the per-mode bounds measured at most
+        0.82 eps |A|_F on the presets, random designs and stiff models (1e5 times less than
+        G), and every full solve checks it (:attr:`worst_bound_ratio`).
+        """
+        found = self._solved.get(speed)
+        if found is not None:
+            return found[0], found[2]
+        if self.screen:
+            key = (speed, tolerance)
+            if key in self._screened:
+                return self._screened[key]
+            a = self(speed)
+            wr, wi, _, _, info = dgeev(a, compute_vl=0, compute_vr=0, overwrite_a=1)
+            if info > 0:
+                raise np.linalg.LinAlgError("Eigenvalues did not converge")
+            g = SCREEN_FACTOR * EPS * float(np.linalg.norm(a))
+            if min(np.abs(wr).min(), np.abs(wr - tolerance).min()) > g:
+                w = wr + 1j * wi
+                b = np.full(w.shape, g)
+                w.flags.writeable = b.flags.writeable = False
+                self._screened[key] = w, b
+                return w, b
+        w, _, b = self.solve(speed)
+        return w, b
 
     def round_off_bounds(self, speed: float, values: np.ndarray, vectors: np.ndarray) -> np.ndarray:
         """How far each computed eigenvalue may lie from the model's true one (1/s), per mode.
@@ -206,6 +274,26 @@ class StateMatrixFactory:
         bounds, rigid = self._bounds(speed, values, x, self._left(vectors))
         bounds[rigid] = np.inf
         return bounds
+
+    def _eig(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eigenvalues, unit right eigenvectors (columns, as ``np.linalg.eig``) and the left
+        eigenvectors y^H (rows) of the quadratic problem, from one LAPACK ``dgeev`` call.
+
+        A's left eigenvector l (l A = lambda l) gives y^H = l_2 M^-1 (l_2: its velocity part);
+        the bounds are invariant to the scale of y, so LAPACK's unit-norm l serves as it is
+        (no V^-1). A complex pair comes from LAPACK as the real and imaginary parts in two
+        columns."""
+        wr, wi, vl, vr, info = dgeev(a, compute_vl=1, compute_vr=1, overwrite_a=1)
+        if info > 0:
+            raise np.linalg.LinAlgError("Eigenvalues did not converge")
+        w = wr + 1j * wi
+        v, left = vr.astype(complex), vl.astype(complex)
+        pairs = np.nonzero(wi > 0)[0]
+        for m, mr in ((v, vr), (left, vl)):
+            m[:, pairs] += 1j * mr[:, pairs + 1]
+            m[:, pairs + 1] = m[:, pairs].conj()
+        yh = left[self.n :].conj().T @ self._minv
+        return w, v, yh
 
     def _left(self, vectors: np.ndarray) -> np.ndarray:
         """Left eigenvectors y^H (rows) of the quadratic problem from the state eigenvectors:
@@ -232,24 +320,29 @@ class StateMatrixFactory:
 
         ``extended=False`` evaluates the residual in double: cheaper, and larger than the
         extended one by the rounding it adds (a safe first pass)."""
-        c = self._c0 + self._cc / speed + speed * self._cg
-        abs_c = self._abs_c0 + self._abs_cc / speed + speed * self._abs_cg
-        mx, cx, kx = self._M @ x, c @ x, self._k @ x
+        n, m = x.shape
+        # M, C0, C_creep, C_gyro, K times x (and their moduli times |x|) in one product each
+        p = (self._stack @ x.real + 1j * (self._stack @ x.imag)).reshape(5, n, m)
+        mx, cx, kx = p[0], p[1] + p[2] / speed + speed * p[3], p[4]
         ax, mag = np.abs(x), np.abs(values)
+        q = (self._abs_stack @ ax).reshape(5, n, m)
         if extended:
             residual = np.abs(self._residual(speed, values, x)).astype(float)
         else:
             residual = np.abs(mx * values**2 + cx * values + kx)
-        data = mag**2 * (self._abs_m @ ax) + mag * (abs_c @ ax) + self._abs_k @ ax
+        data = mag**2 * q[0] + mag * (q[1] + q[2] / speed + speed * q[3]) + q[4]
         # row i of yh with column i of the products: the per-mode scalars of the bound
         num = (np.abs(yh) * (residual + EPS * data).T).sum(axis=1)
         den = np.abs((yh * (2 * values * mx + cx).T).sum(axis=1))
         with np.errstate(all="ignore"):
             bounds = num / den
-        size = math.sqrt(EPS) * np.sqrt((ax**2).sum(axis=0))
-        rigid = (np.sqrt((np.abs(kx) ** 2).sum(axis=0)) <= size * self._norm_k) & (
-            np.sqrt((np.abs(cx) ** 2).sum(axis=0)) <= size * np.linalg.norm(c)
-        )
+        rigid = np.zeros(m, bool)
+        if self.rigid_possible:
+            c = self._c0 + self._cc / speed + speed * self._cg
+            size = math.sqrt(EPS) * np.sqrt((ax**2).sum(axis=0))
+            rigid = (np.sqrt((np.abs(kx) ** 2).sum(axis=0)) <= size * self._norm_k) & (
+                np.sqrt((np.abs(cx) ** 2).sum(axis=0)) <= size * np.linalg.norm(c)
+            )
         return np.where(np.isfinite(bounds), bounds, UNBOUNDED), rigid
 
     def _residual(self, speed: float, values: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -295,11 +388,21 @@ class StateMatrixFactory:
         out. A mode whose |lambda| is within its bound is not neutral: nothing is known of it,
         so its growth stays possible (and the verdict open).
         """
-        w, _, b = self.solve(speed)
+        w, b = self.values_and_bounds(speed, tolerance)
         return _growth(w, b, tolerance, margin)
+
+    @property
+    def screen_held(self) -> bool:
+        """True when every full solve so far met the screen's assumption (bounds <= G)."""
+        return self.worst_bound_ratio <= SCREEN_FACTOR
 
 
 EPS = float(np.finfo(float).eps)
+#: The screen's a-priori bound is this many eps |A(V)|_F (see
+#: :meth:`StateMatrixFactory.values_and_bounds`): per-mode bounds measured up to 0.82 of
+#: eps |A|_F, and G stays far below the real parts the grid meets (1e-3 1/s and more on the
+#: presets: G is 4e-6 1/s there).
+SCREEN_FACTOR = 1e5
 #: The bound of a mode first-order theory cannot bound (denominator 0): its sign is open.
 UNBOUNDED = float(np.finfo(float).max)
 #: Newton steps of the refinement; it converges quadratically, so a few suffice when it can.
@@ -308,10 +411,16 @@ REFINE_STEPS = 4
 
 def _growth(values: np.ndarray, bounds: np.ndarray, tolerance: float, margin: float) -> float:
     """See :meth:`StateMatrixFactory.growth`; -1e300 when every mode is neutral (bound inf)."""
+    return float(_growths(values, bounds, tolerance, margin))
+
+
+def _growths(values: np.ndarray, bounds: np.ndarray, tolerance: float, margin: float):
+    """:func:`_growth` over the last axis: one growth per speed of (n_speeds, modes) arrays."""
     live = np.isfinite(bounds)
-    if not live.any():
-        return -1e300
-    return float((values.real[live] + margin * bounds[live]).max() - tolerance)
+    with np.errstate(invalid="ignore"):
+        shifted = np.where(live, values.real + margin * np.where(live, bounds, 0.0), -np.inf)
+    top = shifted.max(axis=-1)
+    return np.where(live.any(axis=-1), top - tolerance, -1e300)
 
 
 def _match(
@@ -462,7 +571,8 @@ class StabilityResult:
     tracked : False when computed with ``track_modes=False``: eigenvalues per speed are then
         sorted by real part (not branches) and labels are empty
     real_part_bounds : (n_speeds, 34) 1/s, how far round-off may have moved each eigenvalue
-        (see :meth:`StateMatrixFactory.round_off_bounds`), or None
+        (see :meth:`StateMatrixFactory.round_off_bounds`), or None; untracked, a speed the
+        eigenvalue screen settled carries the screen's larger a-priori bound for every mode
     indeterminate_range : ``(low, high)`` m/s when round-off prevents a verdict: instability is
         possible from ``low`` and certain from ``high`` (None: not certain anywhere in the
         range); ``critical_speed`` is then None. None when the verdict stands.
@@ -507,6 +617,16 @@ class StabilityResult:
         if self.eigenvectors is None:
             return np.empty((len(self.speeds), 0), dtype=str)
         return mode_labels(self.eigenvalues, self.eigenvectors, self.mass_matrix, self.speeds)
+
+    @property
+    def growth_rates(self) -> np.ndarray:
+        """Per speed (n_speeds,), 1/s: the largest real part of the non-neutral modes less
+        ``real_part_tolerance``, the rule that defines V_c (positive: unstable). Neutral modes
+        (rigid-body modes, bound ``inf``) are left out; -1e300 where every mode is neutral."""
+        bounds = self.real_part_bounds
+        if bounds is None:
+            bounds = np.zeros(self.eigenvalues.shape)
+        return _growths(self.eigenvalues, bounds, self.options.real_part_tolerance, 0.0)
 
     @property
     def critical_speed_kmh(self) -> float | None:
@@ -731,10 +851,8 @@ def _indeterminate_range(
     tol, dv = options.real_part_tolerance, options.speed_tolerance
 
     def grid(margin: float) -> dict[float, float]:
-        return {
-            float(v): _growth(w, b, tol, margin)
-            for v, w, b in zip(speeds, values, bounds, strict=True)
-        }
+        growth = _growths(values, bounds, tol, margin)
+        return dict(zip(map(float, speeds), map(float, growth), strict=True))
 
     possible, certain = grid(+1.0), grid(-1.0)
     if estimate is not None:
@@ -770,6 +888,11 @@ def analyse(
     computed growth crosses zero. When the bounds leave the crossing open by more than
     ``speed_tolerance`` (a badly conditioned, e.g. very stiff, model) no V_c is given: the
     result is ``indeterminate`` with the speed range where round-off prevents a verdict.
+    Speeds whose signs the eigenvalues alone settle skip the eigenvectors
+    (:meth:`StateMatrixFactory.values_and_bounds`): the grid speeds when untracked
+    (``track_modes=False``), Brent's iterates and the indeterminacy search always (tracked, the
+    grid keeps its eigenvectors and per-mode bounds). Should a full solve on the way find a
+    bound beyond the screen's, the analysis is repeated with every speed in full.
     """
     if options is None:
         options = StabilityOptions()
@@ -778,18 +901,34 @@ def analyse(
             f"options: must be a StabilityOptions (got {type(options).__name__}); e.g. "
             f"StabilityOptions(speed_min=5, speed_max=150)"
         )
-    factory = StateMatrixFactory(matrices)
+    result, factory = _analyse(matrices, options, vehicle_name, conicity, True)
+    if factory.screen and not factory.screen_held:
+        # a mode's bound exceeded the screen's G: settle every speed in full instead
+        result, _ = _analyse(matrices, options, vehicle_name, conicity, False)
+    return result
+
+
+def _analyse(
+    matrices: LateralMatrices,
+    options: StabilityOptions,
+    vehicle_name: str,
+    conicity: float | None,
+    screen: bool,
+) -> tuple[StabilityResult, StateMatrixFactory]:
+    """:func:`analyse` with or without the eigenvalue screen; also returns the factory, whose
+    :attr:`~StateMatrixFactory.screen_held` says whether the screen's assumption held."""
+    factory = StateMatrixFactory(matrices, screen=screen)
     speeds = options.speeds
     tol = options.real_part_tolerance
     if options.track_modes:
         values, vectors, bounds = _track(factory, speeds)
     else:
         vectors = None
-        solved = [factory.solve(float(v))[::2] for v in speeds]
+        solved = [factory.values_and_bounds(float(v), tol) for v in speeds]
         order = [np.argsort(-w.real, kind="stable") for w, _ in solved]
         values = np.array([w[o] for (w, _), o in zip(solved, order, strict=True)])
         bounds = np.array([b[o] for (_, b), o in zip(solved, order, strict=True)])
-    growth = np.array([_growth(w, b, tol, 0.0) for w, b in zip(values, bounds, strict=True)])
+    growth = _growths(values, bounds, tol, 0.0)
     first = _first_unstable(factory, speeds, growth, options)
     critical = mode = freq = branch = None
     if first is not None and first[1] != speeds[0]:
@@ -810,7 +949,7 @@ def analyse(
         top = int(np.argmax(np.where(live, w.real + 1e-12 * np.sign(w.imag), -np.inf)))
         if w[top].imag < 0:  # its upper half-plane member
             top = int(np.argmin(np.abs(w - w[top].conjugate())))
-        at_vc = np.linalg.eigvals(factory(critical))
+        at_vc = factory.values_and_bounds(critical, tol)[0]  # Brent's last evaluation
         w_c = at_vc[int(np.argmin(np.abs(at_vc - w[top])))]
         if vectors is not None:  # which tracked branch it continues
             k = int(np.searchsorted(speeds, critical))
@@ -818,7 +957,11 @@ def analyse(
             branch = int(np.nonzero(perm == top)[0][0])
         mode = str(mode_labels(w[top : top + 1], v[:, top : top + 1], matrices.M, past)[0])
         freq = abs(w_c.imag) / (2 * np.pi)
-    return StabilityResult(
+    if factory.screen and factory.full_solves == 0:
+        # the screen settled every speed: check its assumption on one full solve, at the
+        # speed where the growth comes closest to zero
+        factory.solve(float(speeds[int(np.argmin(np.abs(growth)))]))
+    result = StabilityResult(
         vehicle=vehicle_name,
         backend=matrices.backend,
         speeds=speeds,
@@ -837,6 +980,7 @@ def analyse(
         real_part_bounds=bounds,
         indeterminate_range=undecided,
     )
+    return result, factory
 
 
 def critical_speed(
