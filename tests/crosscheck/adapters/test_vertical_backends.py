@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 from railmdo.adapters import get_backend
-from railmdo.adapters.conformance.vertical import MODE_TOLERANCE, check, mode_difference
-from railmdo.vehiclemodels.ride import RideOptions, carbody_from_options, ride_quality
+from railmdo.adapters.conformance.vertical import check
+from railmdo.vehiclemodels.ride import RideOptions, ride_quality
 from railmdo.vehiclemodels.vehicle import PRESETS, load_vehicle
 
 
@@ -48,18 +48,15 @@ def test_conformance_names_the_coordinate_pair_of_a_difference():
 
 
 @pytest.mark.parametrize("preset", PRESETS)
-def test_ride_results_agree_between_backends(preset):
+def test_ride_outputs_agree_between_backends(preset):
+    """Every RMS output besides A_R (the modes and A_R are the catalogue's
+    ``ride.modes_vs_other_route`` and ``ride.ride_index_vs_other_route``)."""
     v = load_vehicle(preset)
     o = RideOptions(speed=40.0, track="fra6")
     a = ride_quality(v, get_backend("exudyn"), o)
     b = ride_quality(v, get_backend("reference"), o)
-    cb = carbody_from_options(v, o)
-    diff = mode_difference(
-        get_backend("exudyn").vertical_matrices(v, cb),
-        get_backend("reference").vertical_matrices(v, cb),
-    )
-    assert diff <= MODE_TOLERANCE
-    assert a.ride_index == pytest.approx(b.ride_index, rel=1e-9)
     for w in a.rms:
         assert np.allclose(a.rms[w], b.rms[w], rtol=1e-9)
+    for w in a.lateral_rms:
+        assert np.allclose(a.lateral_rms[w], b.lateral_rms[w], rtol=1e-9)
     assert np.allclose(a.working_space_rms, b.working_space_rms, rtol=1e-9)

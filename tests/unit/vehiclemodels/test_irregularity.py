@@ -1,4 +1,6 @@
-"""Track spectra: published band RMS, unit conversions, tables, realizations."""
+"""Track spectra: cross-level, tables, realizations. The published FRA band RMS, the PSD
+change of variable and the realizations' RMS are catalogue cases (``ride.fra_band_rms.*``,
+``ride.psd_change_of_variable.*``, ``ride.realization_rms.*``)."""
 
 import math
 
@@ -11,33 +13,9 @@ from railmdo.vehiclemodels.irregularity import (
     german_spectrum,
     realization,
     table_spectrum,
-    temporal_psd,
     to_cycles_per_m,
     track_spectrum,
 )
-from scipy.integrate import quad
-
-
-def test_fra_band_rms_matches_the_published_values():
-    # RMS over 0.024-0.333 cycles/m (VALIDATION.md; verified classes 5 and 6), 1e-4 relative
-    c5, c6 = fra_spectrum(5), fra_spectrum(6)
-    assert 1e3 * band_rms(c5.alignment, 0.024, 0.333) == pytest.approx(3.06242, rel=1e-4)
-    assert 1e3 * band_rms(c5.vertical, 0.024, 0.333) == pytest.approx(5.07784, rel=1e-4)
-    assert 1e3 * band_rms(c6.vertical, 0.024, 0.333) == pytest.approx(2.04262, rel=1e-4)
-    assert 1e3 * band_rms(c6.alignment, 0.024, 0.333) == pytest.approx(2.04262, rel=1e-4)
-
-
-@pytest.mark.parametrize("name", ["fra6", "german-high"])
-def test_change_of_variable_and_domain_keep_the_variance(name):
-    s = track_spectrum(name).vertical
-    om_lo, om_hi, V = 0.1, 3.0, 37.0
-    var_omega = quad(s, om_lo, om_hi, epsrel=1e-12)[0]
-    var_f = quad(
-        lambda f: to_cycles_per_m(s, f), om_lo / (2 * math.pi), om_hi / (2 * math.pi), epsrel=1e-12
-    )[0]
-    var_t = quad(lambda w: temporal_psd(s, V, w), om_lo * V, om_hi * V, epsrel=1e-12)[0]
-    assert var_f == pytest.approx(var_omega, rel=1e-9)
-    assert var_t == pytest.approx(var_omega, rel=1e-9)
 
 
 def test_german_cross_level_is_the_rails_height_difference():
@@ -51,11 +29,10 @@ def test_german_cross_level_is_the_rails_height_difference():
     assert np.allclose(g.cross_level(om), 4 * b**2 * angle, rtol=1e-14)
 
 
-def test_realization_has_the_psd_rms():
+def test_realization_is_seeded_and_gives_both_rails():
+    # its RMS against the PSD's is the catalogue case ride.realization_rms.fra6
     s = fra_spectrum(6)
     r = realization(s, 12000.0, 0.25, seed=3, wavelength_range=(2.0, 100.0))
-    expected = math.sqrt(quad(s.vertical, 2 * math.pi / 100, 2 * math.pi / 2, epsrel=1e-10)[0])
-    assert np.std(r.vertical) == pytest.approx(expected, rel=0.05)
     again = realization(s, 12000.0, 0.25, seed=3, wavelength_range=(2.0, 100.0))
     assert np.array_equal(r.vertical, again.vertical)  # seeded
     left, right = r.rails()

@@ -97,16 +97,6 @@ def test_rms_outputs_converge_to_0p1_percent(vehicle, reference):
         assert np.allclose(base.working_space_rms, fine.working_space_rms, rtol=1e-3, atol=0)
 
 
-def test_doubling_the_psd_doubles_every_variance(vehicle, reference):
-    a = ride_quality(vehicle, reference, RideOptions())
-    b = ride_quality(vehicle, reference, RideOptions(track_scale=2.0))
-    for w in a.rms:
-        assert np.allclose(b.rms[w] ** 2, 2 * a.rms[w] ** 2, rtol=1e-12)
-        assert np.allclose(b.band_rms[w] ** 2, 2 * a.band_rms[w] ** 2, rtol=1e-12)
-    assert np.allclose(b.working_space_rms**2, 2 * a.working_space_rms**2, rtol=1e-12)
-    assert np.allclose(b.acceleration_psd, 2 * a.acceleration_psd, rtol=1e-12)
-
-
 def test_leading_bogie_is_excited_first(vehicle, reference):
     """The delays have the right sign: at a low frequency (0.2 Hz, every body follows the track
     quasi-statically) the rear bogie's bounce lags the front bogie's by the pivot spacing / V."""

@@ -36,12 +36,14 @@ def test_validate_exudyn_prints_the_table_and_writes_the_report(tmp_path):
     ]
     for case in cases():
         assert f"\n{case.id} " in out.stdout, case.id
-    assert "PASSED" in out.stdout and "0 failed, 0 errors, 0 skipped (backend exudyn" in out.stdout
+    slow = sum(c.slow for c in cases())  # skipped without --all
+    assert "PASSED" in out.stdout
+    assert f"0 failed, 0 errors, {slow} skipped (backend exudyn" in out.stdout
     report = tmp_path / "report" / "validation.md"
     text = report.read_text()
     assert "# railmdo validation: backend `exudyn`" in text
-    assert text.count("| pass |") == len(cases())
-    for stem in ("stability", "stability_root_locus", "contact", "mdo"):
+    assert text.count("| pass |") == len(cases()) - slow
+    for stem in ("stability", "stability_root_locus", "contact", "ride", "mdo"):
         png = tmp_path / "report" / f"{stem}.png"
         assert png.read_bytes()[:4] == b"\x89PNG" and png.stat().st_size > 20_000, stem
         assert f"![{stem}]({stem}.png)" in text
@@ -54,10 +56,11 @@ def test_validate_reference_json(tmp_path):
     assert data["ok"] and data["backend"] == "reference"
     assert data["report"] == "r/validation.md" and (tmp_path / "r" / "validation.md").is_file()
     skipped = {c["id"]: c["detail"] for c in data["cases"] if c["status"] == "skip"}
-    assert set(skipped) == {
+    mass_matrix = {
         c.id for c in cases() if c.capability is not None and c.capability.value == "mass_matrix"
     }
-    assert all("lacks capability 'mass_matrix'" in d for d in skipped.values())
+    assert set(skipped) == mass_matrix | {c.id for c in cases() if c.slow}
+    assert all("lacks capability 'mass_matrix'" in skipped[i] for i in mass_matrix)
     assert data["counts"]["pass"] == len(cases()) - len(skipped)
 
 
