@@ -485,7 +485,7 @@ def _cases() -> tuple[Case, ...]:
                 id=f"ride.psd_change_of_variable.{track}",
                 title=f"PSD per cycle/m and in time keep the variance ({track} vertical)",
                 source="change of variable: S_f(f) = 2 pi S_Omega(2 pi f); S_t(omega) = "
-                "S_Omega(omega / V) / V (Newland, Random Vibrations, ch. 5)",
+                "S_Omega(omega / V) / V (a density under f = Omega / 2 pi, omega = V Omega)",
                 quantity="variance over 0.1-3 rad/m by S_f and by S_t at 37 m/s (m^2)",
                 inputs={"track": track},
                 expected=Near(spatial_variance, rel=1e-9, route="integral of S_Omega"),
@@ -566,7 +566,7 @@ def _cases() -> tuple[Case, ...]:
                 quantity="max relative difference of the 72 paired eigenvalues (-)",
                 inputs={"preset": preset},
                 expected=Near(0.0, abs=1e-8),
-                justification="exact assemblies differ by round-off (about 1e-15 measured); "
+                justification="exact assemblies differ by round-off (1e-13 to 2e-13 measured); "
                 "1e-8 admits finite-difference linearization and fails any model difference",
                 compute=mode_agreement,
                 capability=VERTICAL,
@@ -611,7 +611,7 @@ def _cases() -> tuple[Case, ...]:
             expected=Near(time_domain_band_rms, rel=0.05, route="Exudyn time domain"),
             justification="one realization samples each band's PSD at 1/40 Hz spacing "
             "(a Riemann sum of |H|^2 S) and the integrator adds its own error: 5 % as in "
-            "VALIDATION.md (measured worst 3 %)",
+            "VALIDATION.md (measured worst 3.1 %)",
             compute=frequency_domain_band_rms,
             capability=VERTICAL,
             slow=True,
@@ -622,6 +622,9 @@ def _cases() -> tuple[Case, ...]:
 
 # ---------------------------------------------------------------------------------------------
 # the figure
+
+
+_PRESET_COLOURS = {"manchester": "C0", "he_mcphee_2005": "C3"}
 
 
 def figures(results, backend) -> dict[str, Any]:
@@ -638,8 +641,10 @@ def figures(results, backend) -> dict[str, Any]:
     fig = Figure(figsize=(12, 9), layout="constrained")
     (ax_w, ax_f), (ax_m, ax_t) = fig.subplots(2, 2)
     f = np.geomspace(0.1, 100.0, 400)
-    for name, colour in (("wk", "C0"), ("wd", "C1"), ("wb", "C2")):
-        ax_w.loglog(f, weighting(name, f), color=colour, label=f"{name.capitalize()} (ISO 8041)")
+    for name, colour, note in (("wk", "C0", ""), ("wd", "C1", ""), ("wb", "C2", ", no table")):
+        ax_w.loglog(
+            f, weighting(name, f), color=colour, label=f"{name.capitalize()} (ISO 8041{note})"
+        )
     for r in rows:
         if r.case.id.startswith("ride.iso2631_weighting."):
             colour = "C0" if r.data["weighting"] == "wk" else "C1"
@@ -679,6 +684,7 @@ def figures(results, backend) -> dict[str, Any]:
                 r.got,
                 "o",
                 mfc="none",
+                color=_PRESET_COLOURS.get(r.data["preset"], "C7"),
                 label=f"{r.data['preset']}: wheelsets fixed vs hand",
             )
             drawn = True
@@ -687,6 +693,7 @@ def figures(results, backend) -> dict[str, Any]:
                 r.data["rigid_hz"],
                 r.data["flexible_hz"],
                 ".",
+                color=_PRESET_COLOURS.get(r.data["preset"], "C7"),
                 label=f"{r.data['preset']}: stiff flexible vs rigid car body",
             )
             drawn = True
