@@ -10,7 +10,8 @@ requires, ``lateral_matrices``. Its "engine" is a pair of force functions:
   stiffness and the spin gyroscopic yaw moment,
 
 both giving the generalized forces on the 17 lateral coordinates. The matrices are their
-derivatives by finite differences about the centred state (rest, no preload):
+derivatives by finite differences about the centred state (at rest, springs carrying their
+static loads):
 ``K = -dQ/dq``, ``C = -dQ/dq'``; the creep damping is split by speed from two evaluations,
 ``D(V) = C_creep / V + V C_gyro`` at V1 and V2.
 """
@@ -69,7 +70,10 @@ def suspension_forces(layout: Layout, q: np.ndarray, qd: np.ndarray) -> np.ndarr
             points.append(centre + pos[body, :3] + arm)
             velocities.append(vel[body, :3] + np.cross(vel[body, 3:], arm))
             arms.append(arm)
-        force_b = -(e.k * (points[1] - points[0]) + e.c * (velocities[1] - velocities[0]))
+        # the spring's static vertical load (up on body_a, down on body_b) turns with the
+        # attachment arms: its finite differences give the pendulum roll terms
+        static_b = np.array([0.0, 0.0, -e.preload])
+        force_b = static_b - (e.k * (points[1] - points[0]) + e.c * (velocities[1] - velocities[0]))
         torque_b = -(
             e.k_rot * (pos[e.body_b, 3:] - pos[e.body_a, 3:])
             + e.c_rot * (vel[e.body_b, 3:] - vel[e.body_a, 3:])

@@ -15,6 +15,9 @@ from railmdo.mdo.rail.report import (  # noqa: E402
 )
 
 VARS = ["k1x", "k1y", "k2y", "c2y", "k2z", "c2z"]
+# A short curve keeps a curving run near 2 s (the default 500 m case takes about 18 s on one
+# core today: see benchmarks/curving.py); the study's machinery is what is tested here.
+SHORT_CURVE = {"case": {"tangent": 5.0, "transition": 10.0, "curve_length": 10.0}, "speed": 30.0}
 
 
 def small(tmp_path, **extra):
@@ -23,6 +26,7 @@ def small(tmp_path, **extra):
         workers=2,
         seed=5,
         design={"variables": VARS},
+        curving=SHORT_CURVE,
         optimizer={"generations": 2, "population": 6, "islands": 1, "polish": False, **extra},
     )
 
@@ -42,6 +46,7 @@ def test_nominal_utility_is_eq17(tmp_path):
         assert u(out) == pytest.approx(ws[0] * (cv.xi + cv.eta) + ws[1] + ws[2], rel=1e-9)
 
 
+@pytest.mark.slow  # about 80 s on 2 cores: every design runs a curving simulation
 def test_three_weight_sets_share_the_store_and_the_report_has_every_plot(tmp_path):
     s = small(tmp_path)
     results = s.run()
