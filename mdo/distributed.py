@@ -395,6 +395,9 @@ class DaskEvaluator:
                     count += 1
                     self._wait_some(client, [fut])
                     out, killed = self._collect(fut, [item])
+                    if killed is None:  # lost, not failed: run it again
+                        alone.appendleft(item)
+                        continue
                     yield out if not killed else [(item[0], TaskResult(None, DIED))]
                     continue
                 while queue and not alone:
@@ -404,6 +407,9 @@ class DaskEvaluator:
                 for fut in self._wait_some(client, list(inflight)):
                     chunk = inflight.pop(fut)
                     out, killed = self._collect(fut, chunk)
+                    if killed is None:  # lost, not failed: the same chunk goes again
+                        queue.appendleft(chunk)
+                        continue
                     if out:
                         yield out
                     if killed:
@@ -459,8 +465,9 @@ class DaskEvaluator:
             else:
                 no_workers_since = None
 
-    def _collect(self, fut, chunk) -> tuple[list[tuple[int, TaskResult]], bool]:
-        """``(results, killed)``: the chunk's results, or whether it ended as KilledWorker."""
+    def _collect(self, fut, chunk) -> tuple[list[tuple[int, TaskResult]], bool | None]:
+        """``(results, killed)``: the chunk's results, or whether it ended as KilledWorker
+        (``None``: neither finished nor failed, e.g. its result was lost with a worker)."""
         dd = _distributed()
         if fut.status == "finished":
             try:
@@ -476,6 +483,8 @@ class DaskEvaluator:
             except BaseException as exc:
                 reason = getattr(exc, "reason", None) or type(exc).__name__
             raise SchedulerLostError(self._lost_message(f"tasks cancelled: {reason}"))
+        if fut.status != "error":  # "lost": its result died with a worker before we read it
+            return [], None
         exc = fut.exception()
         if isinstance(exc, getattr(dd, "KilledWorker", None) or dd.scheduler.KilledWorker):
             return [], True
