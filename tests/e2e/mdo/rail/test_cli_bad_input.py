@@ -4,23 +4,17 @@ can be; the result printed before any file is written."""
 
 import json
 import os
-import subprocess
-import sys
 
 import pytest
-
-FAST = ("--backend", "reference", "--n-speeds", "5", "--speed-range", "70", "100")
+from cli_runner import railmdo as run_cli
 
 
 def railmdo(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "railmdo.mdo.rail.cli", "stability", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "MPLBACKEND": "Agg"},
-    )
+    """``railmdo stability ARGS``: the command every test here exercises."""
+    return run_cli("stability", *args, cwd=cwd)
+
+
+FAST = ("--backend", "reference", "--n-speeds", "5", "--speed-range", "70", "100")
 
 
 def _user_error(out, *words):

@@ -1,22 +1,9 @@
 """``railmdo curve`` as a user runs it (a real subprocess)."""
 
 import json
-import os
-import subprocess
-import sys
 
 import pytest
-
-
-def railmdo(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "railmdo.mdo.rail.cli", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=600,
-        env={**os.environ, "MPLBACKEND": "Agg"},
-    )
+from cli_runner import railmdo
 
 
 def test_curve_json_and_plot(tmp_path):

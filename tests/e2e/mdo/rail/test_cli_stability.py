@@ -1,23 +1,12 @@
 """The ``railmdo`` command as a user runs it (a real subprocess)."""
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-
-
-def railmdo(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "railmdo.mdo.rail.cli", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "MPLBACKEND": "Agg"},
-    )
+from cli_runner import railmdo
 
 
 def test_stability_json_and_plot(tmp_path):

@@ -20,6 +20,7 @@ from dataclasses import astuple
 from pathlib import Path
 
 import pytest
+from cli_runner import railmdo
 from railmdo.mdo.checkpoint import load_checkpoint
 
 STUDY = """\
@@ -37,16 +38,6 @@ polish = false
 [execution]
 workers = 2
 """
-
-
-def railmdo(*args, cwd, timeout=300):
-    return subprocess.run(
-        [sys.executable, "-m", "railmdo.mdo.rail.cli", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
 
 
 def start(*args, cwd):

@@ -1,23 +1,10 @@
 """``railmdo validate`` as a user runs it: both built-in backends pass and write the report."""
 
 import json
-import os
-import subprocess
-import sys
 
 import pytest
+from cli_runner import railmdo
 from railmdo.mdo.rail.validation import cases
-
-
-def railmdo(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "railmdo.mdo.rail.cli", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "MPLBACKEND": "Agg"},
-    )
 
 
 def test_validate_exudyn_prints_the_table_and_writes_the_report(tmp_path):
