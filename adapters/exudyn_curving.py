@@ -64,6 +64,18 @@ class SymbolicOps:
     def step(x):
         return x > 0.0  # a symbolic 0/1 real
 
+    @staticmethod
+    def vector(entries):
+        return _vector(entries)
+
+    @staticmethod
+    def norm(v):
+        return v.NormL2()
+
+    @staticmethod
+    def mult(v, w):
+        return v.MultComponents(w)
+
 
 def linear_part(vehicle: Vehicle) -> CurvingLinearPart:
     """M, K, C of the 17 lateral coordinates and the wheelset-roll columns, from Exudyn's
@@ -106,7 +118,8 @@ class _Recorder:
         item = esym.Real("itemNumber", 0)
         q = esym.Vector("q", [0.0] * n)
         qt = esym.Vector("q_t", [0.0] * n)
-        ret = _vector(build(t, [q[i] for i in range(n)], [qt[i] for i in range(n)]))
+        ret = build(t, [q[i] for i in range(n)], [qt[i] for i in range(n)])
+        ret = ret if isinstance(ret, esym.Vector) else _vector(ret)
         esym.SetRecording(False)
         fn = {
             "functionName": f"force{int(obj)}",
@@ -159,7 +172,8 @@ def build_system(model: CurvingModel):
             g = model.wheelset_relative(w, t, q[0], q[1], qt[0], qt[1], qt[2], ops)
             frame = model.frame_forces(t, ops, dofs)
             shift = model.offset_forces(t, ops, dofs)
-            return [g["generalized"][k] + frame[dofs[k]] + shift[dofs[k]] for k in range(3)]
+            inputs = _vector([frame[dofs[k]] + shift[dofs[k]] for k in range(3)])
+            return g["generalized"] + inputs
 
         rec.add([nodes[3 + w]], wheelset)
 

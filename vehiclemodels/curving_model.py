@@ -148,6 +148,18 @@ class _FloatOps:
     def step(x):
         return 1.0 if x > 0 else 0.0
 
+    @staticmethod
+    def vector(entries):
+        return np.array(entries, dtype=float)
+
+    @staticmethod
+    def norm(v):
+        return math.sqrt(float(v @ v))
+
+    @staticmethod
+    def mult(v, w):
+        return v * w
+
 
 @dataclass(frozen=True)
 class CurvingModel:
@@ -201,20 +213,34 @@ class CurvingModel:
             "kappa": case.kappa(s + xw, ops),
         }
 
-    def wheel_loads(self, w, t, ops=NumpyOps):
+    def track_inputs(self, w, t, ops=NumpyOps) -> dict:
+        """Cant angle ``theta`` (rad), its rate ``dtheta`` (rad/s) and the curvature ``kappa``
+        (1/m) of the track at wheelset ``w`` (an index or an array of them) at time ``t``."""
+        V, case = self.speed, self.case
+        sw = V * t + (
+            self.x[3 + np.asarray(w)] if isinstance(w, np.ndarray) else float(self.x[3 + w])
+        )
+        return {
+            "theta": case.theta(sw, ops),
+            "dtheta": V * case.theta_rate(sw, ops),
+            "kappa": case.kappa(sw, ops),
+        }
+
+    def wheel_loads(self, w, t, ops=NumpyOps, inputs: dict | None = None):
         """Track-normal loads (Q_left, Q_right) of wheelset w (an index, or an array of them)
         at time t, N: quasi-static load transfer of the unbalanced acceleration of the masses
         the wheelset carries (a quarter of the car body, half its bogie frame, itself), taken
         at the wheelset's own track position (one cant and curvature per wheelset keeps the
-        compiled expression small; in the full curve it is exact)."""
-        V, case = self.speed, self.case
+        compiled expression small; in the full curve it is exact). ``inputs``: the wheelset's
+        :meth:`track_inputs`, if already at hand."""
+        V = self.speed
         shares = np.asarray(self.load_shares)[w]  # (3, 3) or (n, 3, 3): mass, height, x
         mass = shares[..., 0].sum(axis=-1)
         mass_height = (shares[..., 0] * shares[..., 1]).sum(axis=-1)
         if not isinstance(w, np.ndarray):
             mass, mass_height = float(mass), float(mass_height)
-        s = V * t + (self.x[3 + w] if isinstance(w, np.ndarray) else float(self.x[3 + w]))
-        th, k = case.theta(s, ops), case.kappa(s, ops)
+        inputs = self.track_inputs(w, t, ops) if inputs is None else inputs
+        th, k = inputs["theta"], inputs["kappa"]
         c, sn = ops.cos(th), ops.sin(th)
         total = mass * (GRAVITY * c + V * V * k * sn)
         moment = mass_height * (V * V * k * c - GRAVITY * sn)
@@ -255,34 +281,34 @@ class CurvingModel:
             w, t, y - tr["y"], psi - tr["yaw"], dy - tr["dy"], dpsi - tr["dyaw"], dbeta, ops
         )
 
-    def wheelset_relative(self, w: int, t, u, psi_rel, du, dpsi_rel, dbeta, ops=NumpyOps):
+    def wheelset_relative(
+        self, w: int, t, u, psi_rel, du, dpsi_rel, dbeta, ops=NumpyOps, inputs=None
+    ) -> dict:
         """Wheel-rail forces on wheelset ``w`` from its displacement ``u`` (m) and yaw
         ``psi_rel`` (rad) relative to the track centreline's position and heading in the frame,
-        their rates, and the spin-rate perturbation.
+        their rates, and the spin-rate perturbation. ``inputs``: the wheelset's
+        :meth:`track_inputs` at ``t`` if already at hand (the Exudyn route passes them as
+        compiled leaves).
 
-        Adds ``generalized`` = (force along the frame's y, yaw moment, spin moment), the
-        displacement relative to the rails ``y_rel`` = u + r0 theta (the canted track moves the
-        rails under the axle) and the angle of attack ``psi_rel`` to :func:`wheelset_forces`'
-        dictionary.
+        Adds ``generalized`` = (force along the frame's y, yaw moment, spin moment) as one
+        ``ops.vector``, the displacement relative to the rails ``y_rel`` = u + r0 theta (the
+        canted track moves the rails under the axle) and the angle of attack ``psi_rel`` to
+        :func:`wheelset_forces`' dictionary.
         """
-        V, case, r0 = self.speed, self.case, self.contact.r0
-        sw = V * t + (
-            self.x[3 + np.asarray(w)] if isinstance(w, np.ndarray) else float(self.x[3 + w])
-        )
-        th = case.theta(sw, ops)
+        r0 = self.contact.r0
+        inputs = self.track_inputs(w, t, ops) if inputs is None else inputs
+        th = inputs["theta"]
         y_rel = u + r0 * th
-        dy_rel = du + r0 * V * case.theta_rate(sw, ops)
-        loads = self.wheel_loads(w, t, ops)
+        dy_rel = du + r0 * inputs["dtheta"]
+        loads = self.wheel_loads(w, t, ops, inputs)
         out = wheelset_forces(
-            self.contact, y_rel, psi_rel, dy_rel, dpsi_rel, dbeta, case.kappa(sw, ops), loads, ops
+            self.contact, y_rel, psi_rel, dy_rel, dpsi_rel, dbeta, inputs["kappa"], loads, ops
         )
-        lateral = out["lateral"] * ops.cos(th) - (loads[0] + loads[1]) * ops.sin(th)
-        out.update(
-            generalized=(lateral, out["yaw"], out["spin"]),
-            y_rel=y_rel,
-            psi_rel=psi_rel,
-            loads=loads,
-        )
+        # the rails' forces on the frame's y: T cos(theta) - P sin(theta), as one vector
+        generalized = ops.mult(out["vector"], ops.vector([ops.cos(th), 1.0, 1.0]))
+        total = loads[0] + loads[1]
+        generalized = generalized + ops.vector([-total * ops.sin(th), 0.0, 0.0])
+        out.update(generalized=generalized, y_rel=y_rel, psi_rel=psi_rel, loads=loads)
         return out
 
     def offset_forces(self, t, ops=NumpyOps, dofs=None) -> dict:

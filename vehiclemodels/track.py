@@ -65,6 +65,21 @@ class NumpyOps:
         """1 where x > 0, else 0."""
         return np.greater(x, 0.0) * 1.0
 
+    @staticmethod
+    def vector(entries):
+        """A vector of scalars or equally long arrays: shape (n,) or (n, samples)."""
+        return np.stack(np.broadcast_arrays(*[np.asarray(e, float) for e in entries]))
+
+    @staticmethod
+    def norm(v):
+        """Euclidean norm over the first axis."""
+        return np.sqrt((v * v).sum(axis=0))
+
+    @staticmethod
+    def mult(v, w):
+        """Componentwise product of two vectors."""
+        return v * w
+
 
 @dataclass(frozen=True)
 class CurveCase:

@@ -69,6 +69,15 @@ def _saturated(ops, beta):
     return 1.0 + ops.pow(ops.minimum(beta, 3.0) - 3.0, 3.0) / 27.0
 
 
+def _saturation_factor(ops, beta):
+    """F_sat / F_lin of Shen-Hedrick-Elkins for beta = |F_lin| / (mu N) >= 0.
+
+    1 - beta/3 + beta^2/27 = ((beta - 4.5)^2 + 6.75)/27 up to beta = 3, then 1/beta: written
+    with beta twice (each use re-evaluates it in the compiled expression).
+    """
+    return (ops.pow(ops.minimum(beta, 3.0) - 4.5, 2.0) + 6.75) / (9.0 * ops.maximum(beta, 3.0))
+
+
 def wheelset_forces(p: WheelsetContactParameters, y, psi, dy, dpsi, dbeta, kappa, loads, ops=None):
     """Wheel-rail forces on one wheelset.
 
@@ -87,54 +96,62 @@ def wheelset_forces(p: WheelsetContactParameters, y, psi, dy, dpsi, dbeta, kappa
     Returns
     -------
     dict
-        ``lateral`` (N, along the track plane), ``yaw`` (N m), ``spin`` (N m): the generalized
-        forces on the wheelset; and per wheel (tuples left, right): ``tread_normal``, ``fx``,
-        ``fy`` (saturated tread creep forces, N), ``flange_normal``, ``flange_friction`` (N),
+        ``vector``: the generalized forces on the wheelset (lateral along the track plane N,
+        yaw N m, spin N m) as one ``ops.vector``; the same as scalars ``lateral``, ``yaw``,
+        ``spin``; and per wheel (tuples left, right): ``tread_normal``, ``fx``, ``fy``
+        (saturated tread creep forces, N), ``flange_normal``, ``flange_friction`` (N),
         ``rail_lateral`` (force of the rail on the wheel along the track plane, N),
         ``vertical`` (N), ``creepage_x``, ``creepage_y``, ``flange_creepage``.
 
     Notes
     -----
-    The creep forces are computed normalized by the adhesion limit mu N (b = F_lin / (mu N),
-    in which the load scaling of f11, f22 leaves N^(-1/3) and that of f23 cancels), so that the
-    tread load appears as few times as possible in the compiled expression.
+    Written for a compiled expression without shared subexpressions (Exudyn's symbolic
+    module), where every use of a quantity re-evaluates it: the creep forces are normalized by
+    the adhesion limit mu N (b = F_lin / (mu N), in which the load scaling of f11, f22 leaves
+    rho = (N/N0)^(-1/3) and that of f23 cancels), and each wheel's three generalized forces
+    are one vector ``N (mu g (rho W1 + W0) + normal) + flange``, so that its tread load N, rho
+    and saturation factor g are each evaluated once for all three (scalar times vector).
     """
     ops = ops or NumpyOps
     V, a, r0, mu = p.speed, p.a, p.r0, p.friction
     cos_d, sin_d = math.cos(p.flange_angle), math.sin(p.flange_angle)
     xi_y = dy / V - psi
-    spin = dpsi / V - kappa
+    phi = dpsi / V - kappa
     x_common = a * kappa - a * dpsi / V - p.conicity * y / r0
+    slip = r0 * dbeta / V
     cx, cy, cs = p.f11 / (mu * p.n0), p.f22 / (mu * p.n0), p.f23 / (mu * p.n0)
     cf = p.f22 / (mu * p.n0 ** (2.0 / 3.0))
     out = {k: [] for k in _PER_WHEEL}
-    lateral, yaw, spin_moment = 0.0, 0.0, 0.0
+    vector = None
     for s_k, q_k in ((1.0, loads[0]), (-1.0, loads[1])):
         # flange: penalty on the lateral penetration beyond the clearance
-        pen = ops.maximum(s_k * y - p.clearance, 0.0)
-        n_f = p.flange_stiffness / sin_d * pen
+        n_f = p.flange_stiffness / sin_d * ops.maximum(s_k * y - p.clearance, 0.0)
         xi_f = s_k * xi_y * cos_d
         # F_lin / (mu N_f), signed: Kalker's f22 ~ N^(2/3) over mu N leaves N^(-1/3); the
         # 1 N inside keeps it finite without contact, where N_f = 0 zeroes the force anyway
         b_f = -cf * xi_f * ops.pow(n_f + MIN_NORMAL_LOAD, -1.0 / 3.0)
         f_t = mu * n_f * ops.sign(b_f) * _saturated(ops, ops.abs(b_f))
-        flange_lat = -s_k * n_f * sin_d + s_k * f_t * cos_d
+        flange_lat = s_k * (f_t * cos_d - n_f * sin_d)
         flange_vert = n_f * cos_d + f_t * sin_d
         # tread
         n_t = ops.maximum(q_k - flange_vert, MIN_NORMAL_LOAD)
         rho = ops.pow(n_t / p.n0, -1.0 / 3.0)
-        xi_x = s_k * x_common - r0 * dbeta / V
-        bx = -cx * rho * xi_x
-        by = -cy * rho * xi_y - cs * spin
-        beta = ops.sqrt(ops.pow(bx, 2.0) + ops.pow(by, 2.0) + 1e-30)
-        g = _saturated(ops, beta) / beta  # the saturation factor F_sat / F_lin
-        fx, fy = mu * n_t * g * bx, mu * n_t * g * by
-        normal_lat = -s_k * n_t * (p.conicity + s_k * p.eps_over_a * y)
-        rail_lat = fy + normal_lat + flange_lat
-        lateral = lateral + rail_lat
-        # one use of the saturation factor per generalized force
-        yaw = yaw + n_t * g * (-s_k * a * mu * bx + p.f23 / p.n0 * xi_y)
-        spin_moment = spin_moment - r0 * fx
+        xi_x = s_k * x_common - slip
+        # b = (bx, by) = rho (-cx xi_x, -cy xi_y) + (0, -cs phi); |b| = beta
+        beta = ops.norm(rho * ops.vector([cx * xi_x, cy * xi_y]) + ops.vector([0.0, cs * phi]))
+        g = _saturation_factor(ops, beta)
+        # (fy, yaw moment, spin moment) / (mu N g) = rho W1 + W0: fy = mu N g by,
+        # yaw = -s_k a fx + Mz with Mz = g f23 (N/N0) xi_y, spin = -r0 fx
+        w1 = ops.vector([-cy * xi_y, s_k * a * cx * xi_x, r0 * cx * xi_x])
+        w0 = ops.vector([-cs * phi, cs * xi_y, 0.0])
+        # the normal force's lateral component: cone angle plus the contact angle change
+        normal = ops.vector([-s_k * (p.conicity + s_k * p.eps_over_a * y), 0.0, 0.0])
+        wheel = n_t * ((mu * g) * (rho * w1 + w0) + normal) + ops.vector([flange_lat, 0.0, 0.0])
+        vector = wheel if vector is None else vector + wheel
+        # per-wheel values for the post-processing (not part of the compiled forces)
+        fx = -mu * n_t * g * rho * cx * xi_x
+        fy = mu * n_t * g * (-cy * rho * xi_y - cs * phi)
+        rail_lat = fy - s_k * n_t * (p.conicity + s_k * p.eps_over_a * y) + flange_lat
         for key, value in (
             ("tread_normal", n_t),
             ("fx", fx),
@@ -149,9 +166,10 @@ def wheelset_forces(p: WheelsetContactParameters, y, psi, dy, dpsi, dbeta, kappa
         ):
             out[key].append(value)
     # gyroscopic yaw moment of the wheelset spinning at V/r0 while it rolls by sigma y
-    yaw = yaw - p.spin_inertia * p.roll_per_lateral * V / r0 * dy
+    gyro = -p.spin_inertia * p.roll_per_lateral * V / r0
+    vector = vector + ops.vector([0.0, gyro * dy, 0.0])
     result = {k: tuple(v) for k, v in out.items()}
-    result.update(lateral=lateral, yaw=yaw, spin=spin_moment)
+    result.update(vector=vector, lateral=vector[0], yaw=vector[1], spin=vector[2])
     return result
 
 
