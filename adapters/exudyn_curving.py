@@ -1,5 +1,5 @@
-"""Exudyn route of the curving model: symbolic (compiled) wheel-rail forces, explicit adaptive
-time integration, no Python call per step.
+"""Exudyn route of the curving model: symbolic (compiled) wheel-rail forces, implicit time
+integration, no Python force evaluation.
 
 Layout of the Exudyn system (see ENGINE_NOTES, "curving-type time integration"):
 
@@ -15,13 +15,26 @@ Layout of the Exudyn system (see ENGINE_NOTES, "curving-type time integration"):
 - per bogie one ``ObjectGenericODE2`` over the car body and that bogie for the bump stop and the
   prescribed inputs of those bodies.
 
-Integration: DOPRI5 with the options' relative tolerance; sensors store the coordinates
-internally (no files).
+The prescribed inputs (cant, curvature, the frame's and the track offsets' forces) are functions
+of time alone and polynomials of degree <= 3 between the track's kinks (the ends of the
+transition at each body). They enter the compiled expressions as :class:`TimeInputs`: named
+coefficients of each piece, set when the integration enters it (a pre-step function that only
+looks the piece up), evaluated at the solver's own time. A symbolic expression has no shared
+subexpressions, so a cant or a load written out as track geometry would be re-evaluated at every
+use; as coefficients they cost a few operations.
+
+Integration: implicit generalized-alpha at a fixed step (the options' ``time_step``) with
+modified Newton. The spin coordinates' creep damping (about 1500 1/s at 25 m/s) caps an explicit
+solver near 2 ms steps; the implicit one steps over it at the accuracy the curving transients
+need.
 """
 
 from __future__ import annotations
 
+import bisect
+import itertools
 import time
+from collections.abc import Callable
 
 import exudyn as exu
 import numpy as np
@@ -36,14 +49,30 @@ from railmdo.vehiclemodels.curving_model import (
 )
 from railmdo.vehiclemodels.layout import LATERAL_COORDINATES, RIGID_INDEX, WHEELSETS, build_layout
 from railmdo.vehiclemodels.port import CurvingHistory, CurvingLinearPart
-from railmdo.vehiclemodels.track import CurveCase
+from railmdo.vehiclemodels.track import CurveCase, NumpyOps
 from railmdo.vehiclemodels.vehicle import Vehicle
+from railmdo.vehiclemodels.wheelrail import MIN_NORMAL_LOAD
 
 esym = exu.symbolic
-#: The integrator: explicit and adaptive (an implicit one would need Jacobians of the symbolic
-#: forces, about 10x slower here, see ENGINE_NOTES).
-SOLVER = exu.DynamicSolverType.DOPRI5
+#: The integrator: implicit (the spin coordinates are stiff), fixed step, modified Newton.
+SOLVER = exu.DynamicSolverType.GeneralizedAlpha
+#: Newton's relative tolerance: below the step's own truncation error (1e-8 changes the
+#: results by less than 1e-8 relative and doubles the iterations).
+NEWTON_TOLERANCE = 1e-4
+#: Generalized-alpha's spectral radius at infinity: damps the spin coordinates' unresolved
+#: stiff response, keeps the resolved modes (0.8 changes the peaks by <0.1 % against 0.9).
+SPECTRAL_RADIUS = 0.8
 
+#: The wheelsets' prescribed inputs (:meth:`CurvingModel.track_inputs`).
+TRACK_INPUTS = (
+    "theta",
+    "dtheta",
+    "kappa",
+    "cos_theta",
+    "load_left",
+    "load_right",
+    "weight_lateral",
+)
 #: The 21 coordinates of each node, in node order (car, bogie 1, bogie 2, wheelsets 1-4).
 NODE_DOFS = tuple(BODY_DOFS) + tuple(WHEELSET_DOFS)
 
@@ -110,8 +139,8 @@ class _Recorder:
         self.mbs = mbs
         self.keep: list = []
 
-    def add(self, nodes: list, build) -> None:
-        n = 3 * len(nodes)
+    def add(self, nodes: list, build, coordinates: int | None = None) -> None:
+        n = 3 * len(nodes) if coordinates is None else coordinates
         obj = self.mbs.AddObject({"objectType": "GenericODE2", "nodeNumbers": nodes})
         esym.SetRecording(True)
         t = esym.Real("t", 0.0)
@@ -132,6 +161,122 @@ class _Recorder:
         uf.SetUserFunctionFromDict(self.mbs, fn, "forceUserFunction", obj, "None")
         self.mbs.SetObjectParameter(obj, "forceUserFunction", uf)
         self.keep.extend([uf, t, item, q, qt, ret])
+
+
+_INSTANCES = itertools.count()
+
+
+def _named(name: str, value: float):
+    """A named symbolic real, read at evaluation. Created with recording on: one created with
+    recording off after any recording has ended is a plain number, baked into expressions."""
+    was = esym.GetRecording()
+    esym.SetRecording(True)
+    try:
+        return esym.Real(name, value)
+    finally:
+        esym.SetRecording(was)
+
+
+class TimeInputs:
+    """Prescribed inputs as compiled piecewise polynomials in time.
+
+    Each channel (a function of time alone, numpy) is interpolated per piece between
+    ``model.input_breaks()`` by a polynomial in ``u = (t - t_mid) / half``, in [-1, 1] on the
+    piece, of the lowest degree (at most 5) that matches it within ``TOLERANCE`` (relative to
+    the channel's size) at eleven points of every piece. The track's inputs are cubics there
+    and come out exact to round-off; the wheel loads and cos(theta) are trigonometric in a
+    linear cant and well inside the tolerance; a channel that no quintic matches raises.
+    :meth:`select` sets the named coefficients of the piece containing ``t``.
+    """
+
+    MAX_DEGREE = 5
+    TOLERANCE = 1e-10
+
+    def __init__(self, model: CurvingModel, channels: dict[str, Callable]) -> None:
+        self.starts = np.concatenate([[0.0], model.input_breaks()])
+        ends = np.concatenate([self.starts[1:], [model.end_time]])
+        mids, halves = 0.5 * (self.starts + ends), 0.5 * (ends - self.starts)
+        n = self.MAX_DEGREE + 1
+        fit_u = np.cos(np.pi * (np.arange(n) + 0.5) / n)  # Chebyshev points in [-1, 1]
+        u = np.concatenate([fit_u, [-0.999, -0.5, 0.1, 0.6, 0.999]])  # inside: kinks at +-1
+        # names unique per instance: several systems in one process never share a name
+        tag = next(_INSTANCES)
+        self.t_mid = _named(f"t_mid_{tag}", 0.0)
+        self.inv_half = _named(f"inv_half_{tag}", 1.0)
+        self.pieces = [
+            (float(m), 1.0 / max(float(h), 1e-12)) for m, h in zip(mids, halves, strict=True)
+        ]
+        self.reals: dict[str, list] = {}
+        self.table: dict[str, np.ndarray] = {}
+        vander = np.polynomial.polynomial.polyvander(u, self.MAX_DEGREE)  # (11, n)
+        # least-squares fits of each degree through the Chebyshev points, for all pieces at once
+        fits = [np.linalg.pinv(vander[:n, : d + 1]) for d in range(n)]
+        for name, fn in channels.items():
+            values = fn((mids[:, None] + halves[:, None] * u).ravel()).reshape(len(mids), -1)
+            scale = np.abs(values).max()
+            for degree in range(-1, n):
+                if degree < 0:
+                    coef = np.zeros((len(mids), 0))
+                else:
+                    coef = values[:, :n] @ fits[degree].T
+                worst = np.abs(coef @ vander[:, : degree + 1].T - values).max()
+                if worst <= self.TOLERANCE * scale:
+                    break
+            else:
+                raise RuntimeError(
+                    f"input {name} departs from a quintic between the track's kinks by "
+                    f"{worst / scale:.1e} of its size (tolerance {self.TOLERANCE:g})"
+                )
+            self.table[name] = coef
+            self.reals[name] = [_named(f"{name}_{k}_{tag}", 0.0) for k in range(coef.shape[1])]
+        self.piece = -1
+        self.select(0.0)
+
+    def expr(self, name: str, t):
+        """The channel at the solver's time ``t`` (symbolic; Horner in u)."""
+        c = self.reals[name]
+        if not c:
+            return 0.0
+        if len(c) == 1:
+            return c[0]
+        u = (t - self.t_mid) * self.inv_half
+        out = c[-1]
+        for coefficient in reversed(c[:-1]):
+            out = coefficient + u * out
+        return out
+
+    def select(self, t: float) -> bool:
+        """Set the coefficients of the piece containing ``t``; True (for Exudyn's pre-step)."""
+        piece = max(bisect.bisect_right(self.starts, t + 1e-12) - 1, 0)
+        if piece != self.piece:
+            self.piece = piece
+            mid, inv_half = self.pieces[piece]
+            self.t_mid.SetValue(mid)
+            self.inv_half.SetValue(inv_half)
+            for name, reals in self.reals.items():
+                for real, value in zip(reals, self.table[name][piece], strict=True):
+                    real.SetValue(float(value))
+        return True
+
+
+def time_channels(model: CurvingModel) -> dict[str, Callable]:
+    """The prescribed inputs as numpy functions of time: ``f{i}`` the time-only generalized
+    force on coordinate i (frame motion, cant inputs, the wheelsets' track offsets; N or N m),
+    and per wheelset its :meth:`CurvingModel.track_inputs` (``theta{w}``, ``load_left{w}``...)."""
+    channels: dict[str, Callable] = {}
+    for i in range(N_DOF):
+
+        def force(t, i=i):
+            frame = model.frame_forces(t, NumpyOps, (i,))[i]
+            return np.broadcast_to(frame + model.offset_forces(t, NumpyOps, (i,))[i], t.shape)
+
+        channels[f"f{i}"] = force
+    for w in range(4):
+        for key in TRACK_INPUTS:
+            channels[f"{key}{w}"] = lambda t, w=w, key=key: np.broadcast_to(
+                model.track_inputs(w, t)[key], t.shape
+            )
+    return channels
 
 
 def build_system(model: CurvingModel):
@@ -165,30 +310,52 @@ def build_system(model: CurvingModel):
     )
     rec = _Recorder(mbs)
     ops = SymbolicOps
+    inputs = TimeInputs(model, time_channels(model))
 
+    def forces(t, dofs):
+        return [inputs.expr(f"f{d}", t) for d in dofs]
+
+    # The tread normal loads (left, right) of each wheelset, over the static wheel load, as
+    # algebraic coordinates (no mass; their force is the residual of their defining equation,
+    # Newton solves it with the rest): the compiled forces then read each load as a leaf
+    # instead of re-evaluating its expression (load transfer, flange) at every use.
+    n0 = model.contact.n0
+    embed = esym.Matrix([[float(i == j) for j in range(3)] for i in range(5)])
+    rec.keep.append(embed)
     for w, dofs in enumerate(WHEELSET_DOFS):
+        start = model.track_inputs(w, 0.0)
+        loads = [start["load_left"] / n0, start["load_right"] / n0]
+        helper = mbs.AddNode(
+            {
+                "nodeType": "GenericODE2",
+                "referenceCoordinates": [0.0, 0.0],
+                "initialCoordinates": loads,
+                "initialCoordinates_t": [0.0, 0.0],
+                "numberOfODE2Coordinates": 2,
+            }
+        )
 
         def wheelset(t, q, qt, w=w, dofs=dofs):
-            g = model.wheelset_relative(w, t, q[0], q[1], qt[0], qt[1], qt[2], ops)
-            frame = model.frame_forces(t, ops, dofs)
-            shift = model.offset_forces(t, ops, dofs)
-            inputs = _vector([frame[dofs[k]] + shift[dofs[k]] for k in range(3)])
-            return g["generalized"] + inputs
+            track = {key: inputs.expr(f"{key}{w}", t) for key in TRACK_INPUTS}
+            # a Newton iterate may pass below zero, where rho = N^(-1/3) is not real
+            tread = tuple(esym.max(n0 * q[k], MIN_NORMAL_LOAD) for k in (3, 4))
+            g = model.wheelset_relative(w, t, q[0], q[1], qt[0], qt[1], qt[2], ops, track, tread)
+            left, right = g["tread_normal_equation"]
+            residual = _vector([0.0, 0.0, 0.0, left - n0 * q[3], right - n0 * q[4]])
+            return embed * (g["generalized"] + _vector(forces(t, dofs))) + residual
 
-        rec.add([nodes[3 + w]], wheelset)
+        rec.add([nodes[3 + w], helper], wheelset, coordinates=5)
 
     for b in range(2):
 
         def bump(t, q, qt, b=b):
-            fc, fb, _ = model.bump_stop(b, q[0:3], q[3:6], ops)
-            own = BODY_DOFS[0] + BODY_DOFS[1 + b] if b == 0 else BODY_DOFS[1 + b]
-            frame = model.frame_forces(t, ops, own)
-            shift = model.offset_forces(t, ops, BODY_DOFS[1 + b])
-            car = [fc[k] + (frame[BODY_DOFS[0][k]] if b == 0 else 0.0) for k in range(3)]
-            bogie = [fb[k] + frame[d] + shift[d] for k, d in enumerate(BODY_DOFS[1 + b])]
-            return car + bogie
+            g, _ = model.bump_stop(b, q[0:3], q[3:6], ops)
+            car = forces(t, BODY_DOFS[0]) if b == 0 else [0.0] * 3  # the car's inputs once
+            return g + _vector(car + forces(t, BODY_DOFS[1 + b]))
 
         rec.add([nodes[0], nodes[1 + b]], bump)
+    mbs.SetPreStepUserFunction(lambda mbs, t: inputs.select(t))
+    rec.keep.append(inputs)
 
     sensors = []
     for n in nodes:
@@ -213,17 +380,20 @@ def build_system(model: CurvingModel):
 
 
 def settings(model: CurvingModel) -> exu.SimulationSettings:
-    """Adaptive DOPRI5 settings: no files, no output, sensors every output interval."""
+    """Generalized-alpha at the options' fixed step, modified Newton; no files, no output,
+    every step recorded by the sensors."""
     opt = model.options
     s = exu.SimulationSettings()
     ti = s.timeIntegration
     ti.endTime = model.end_time
-    ti.numberOfSteps = int(np.ceil(model.end_time / opt.output_interval))  # caps the step
-    # every step is recorded (with accelerations) and interpolated onto the output grid, so that
-    # both routes sample the same instants (the clothoid's ends give millisecond transients)
+    ti.numberOfSteps = int(np.ceil(model.end_time / opt.time_step))
     ti.verboseMode = 0
-    ti.relativeTolerance = opt.rtol
-    ti.absoluteTolerance = opt.rtol * 1e-3
+    ti.newton.useModifiedNewton = True
+    ti.newton.relativeTolerance = NEWTON_TOLERANCE
+    ti.generalizedAlpha.spectralRadius = SPECTRAL_RADIUS
+    # the algebraic load coordinates have no mass; the run starts at rest on tangent track,
+    # where every acceleration is zero
+    ti.generalizedAlpha.computeInitialAccelerations = False
     s.solution.sensors.writePeriod = 0.0
     s.solution.file.write = False
     s.solution.file.writeInitialValues = False
@@ -293,7 +463,7 @@ def simulate(
         backend="exudyn",
         wall_time=wall,
         build_time=build_time,
-        solver=f"exudyn {SOLVER.name} rtol {options.rtol:g}",
+        solver=f"exudyn {SOLVER.name} step {options.time_step * 1e3:g} ms",
     )
 
 

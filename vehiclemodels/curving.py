@@ -16,7 +16,8 @@ model (:mod:`railmdo.vehiclemodels.curving_model`) over a curve case
 - **T-gamma** per wheel (N): |Fx xi_x| + |Fy xi_y| at the tread plus the flange friction times
   its creepage.
 
-``peak_*`` values are those of largest magnitude over the run (signed), ``steady_*`` those at the
+``peak_*`` values are those of largest magnitude over the run (signed) of each signal's 2 m
+sliding mean (EN 14363's evaluation of Y/Q; :data:`PEAK_WINDOW`), ``steady_*`` those at the
 end of the curve; ``steady_state_reached`` says whether the closing window is steady.
 
 C_p uses the peaks by default (``CurvingOptions.index_values``): the method evaluates curving
@@ -44,6 +45,7 @@ from railmdo.vehiclemodels.curving_model import (
     CurvingModel,
     CurvingOptions,
     build_curving_model,
+    check_case_fits,
     check_speed,
 )
 from railmdo.vehiclemodels.port import (
@@ -56,6 +58,7 @@ from railmdo.vehiclemodels.port import (
 from railmdo.vehiclemodels.track import CurveCase
 from railmdo.vehiclemodels.vehicle import Vehicle
 from railmdo.vehiclemodels.wheelrail import nadal_limit
+from scipy.ndimage import uniform_filter1d
 
 WHEEL_LABELS = tuple(f"wheelset{w + 1}.{side}" for w in range(4) for side in ("left", "right"))
 
@@ -86,10 +89,25 @@ def contact_model(
     return build_curving_model(vehicle, case, speed, options, _zero_linear_part())
 
 
+#: Length of the sliding mean the peaks are taken from, m: EN 14363 evaluates the Y/Q
+#: flange-climbing criterion on a 2 m sliding mean. It also keeps the idealized clothoid's kinks
+#: (a cant rate that jumps, giving millisecond creep spikes no real track has) from deciding a
+#: peak, and makes peaks independent of the solver's step and the output grid.
+PEAK_WINDOW = 2.0
+
+
 def _peak(values: np.ndarray) -> np.ndarray:
     """Per column, the value of largest magnitude (signed)."""
     idx = np.abs(values).argmax(axis=0)
     return values[idx, np.arange(values.shape[1])]
+
+
+def sliding_mean(values: np.ndarray, distance: np.ndarray, window: float = PEAK_WINDOW):
+    """Centred sliding mean of each column over ``window`` metres of track (the ends use the
+    nearest sample)."""
+    step = float(np.median(np.diff(distance))) if len(distance) > 1 else window
+    size = max(1, int(round(window / step)))
+    return uniform_filter1d(values, size=size, axis=0, mode="nearest")
 
 
 @dataclass(frozen=True)
@@ -136,8 +154,9 @@ class CurvingResult:
 
     @property
     def peak_angle_of_attack(self) -> np.ndarray:
-        """Per wheelset, the angle of attack of largest magnitude over the run (rad)."""
-        return _peak(self.angle_of_attack)
+        """Per wheelset, the angle of attack of largest magnitude over the run (rad), of its
+        2 m sliding mean (:data:`PEAK_WINDOW`)."""
+        return _peak(sliding_mean(self.angle_of_attack, self.distance))
 
     @property
     def steady_angle_of_attack(self) -> np.ndarray:
@@ -146,8 +165,9 @@ class CurvingResult:
 
     @property
     def peak_lv(self) -> np.ndarray:
-        """Per wheel, the L/V of largest magnitude over the run."""
-        return _peak(self.lv)
+        """Per wheel, the L/V of largest magnitude over the run, of its 2 m sliding mean
+        (EN 14363's evaluation of Y/Q, :data:`PEAK_WINDOW`)."""
+        return _peak(sliding_mean(self.lv, self.distance))
 
     @property
     def steady_lv(self) -> np.ndarray:
@@ -161,7 +181,7 @@ class CurvingResult:
 
     @property
     def peak_tgamma(self) -> np.ndarray:
-        return self.tgamma.max(axis=0)
+        return sliding_mean(self.tgamma, self.distance).max(axis=0)
 
     @property
     def steady_tgamma(self) -> np.ndarray:
@@ -327,8 +347,8 @@ def evaluate_history(
     bump_d, bump_f = np.zeros((n, 2)), np.zeros((n, 2))
     car = [q[:, i] for i in BODY_DOFS[0]]
     for b in range(2):
-        fc, _, delta = model.bump_stop(b, car, [q[:, i] for i in BODY_DOFS[1 + b]])
-        bump_d[:, b], bump_f[:, b] = delta, fc[0]
+        g, delta = model.bump_stop(b, car, [q[:, i] for i in BODY_DOFS[1 + b]])
+        bump_d[:, b], bump_f[:, b] = delta, g[0]
     mu = model.contact.friction
     return CurvingResult(
         vehicle=vehicle.name,
@@ -379,7 +399,8 @@ def curving_performance(
     Raises
     ------
     CurvingInputError
-        For a speed, case or option outside its range (before any model is built).
+        For a speed, case or option outside its range, or a tangent too short for the
+        vehicle to start on straight track (before any model is built).
     """
     case = CurveCase() if case is None else case
     if not isinstance(case, CurveCase):
@@ -390,6 +411,7 @@ def curving_performance(
         raise CurvingInputError(f"options: must be CurvingOptions (got {type(options).__name__})")
     if not isinstance(backend, Backend):
         raise TypeError(f"backend: expected a Backend object (got {backend!r})")
+    check_case_fits(vehicle, case)
     require(backend, Capability.CURVING)
     history = backend.simulate_curving(vehicle, case, speed, options)
     return evaluate_history(vehicle, case, speed, options, history)

@@ -77,7 +77,11 @@ class CurvingOptions:
         Wheel-rail friction mu (> 0 and < 1); None takes the vehicle's
         ``wheel_rail.friction_coefficient``.
     rtol
-        Relative tolerance of the adaptive integrators (> 1e-12 and < 1e-2).
+        Relative tolerance of the adaptive integrators (> 1e-12 and < 1e-2): the reference
+        route's.
+    time_step
+        Step of the fixed-step implicit integrator, s (> 0 and < 0.05): the Exudyn route's
+        (10 ms resolves the curving transients to about 1 % on the peaks, see docs/physics.md).
     output_interval
         Sampling interval of the stored history, s (> 0 and <= 0.1).
     steady_window
@@ -94,6 +98,7 @@ class CurvingOptions:
     flange_stiffness: float = _param("N/m", 1e5, 1e10, default=3.0e7)
     friction_coefficient: float | None = None
     rtol: float = _param("", 1e-12, 1e-2, default=1e-6)
+    time_step: float = _param("s", 0.0, 0.05, default=0.01)
     output_interval: float = _param("s", 0.0, 0.1, default=0.01)
     steady_window: float = _param("s", 0.0, 10.0, default=1.0)
     steady_tolerance: float = _param("", 0.0, 1.0, default=2e-3)
@@ -123,6 +128,19 @@ def check_speed(speed: float) -> float:
     if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not lo <= speed <= hi:
         raise CurvingInputError(f"speed: must be >= {lo:g} and <= {hi:g} m/s (got {speed!r})")
     return float(speed)
+
+
+def check_case_fits(vehicle: Vehicle, case: CurveCase) -> None:
+    """:class:`CurvingInputError` unless the vehicle starts on straight track: the tangent must
+    reach the leading wheelset (a vehicle already in the transition at rest starts with a jolt
+    no real run has, and each integrator meets it differently)."""
+    lead = max(b.position[0] for b in build_layout(vehicle).bodies)
+    if case.tangent < lead:
+        raise CurvingInputError(
+            f"tangent: must be >= {lead:g} m for this vehicle, whose leading wheelset runs "
+            f"{lead:g} m ahead of its centre and must start on straight track "
+            f"(got {case.tangent:g})"
+        )
 
 
 class _FloatOps:
@@ -214,16 +232,25 @@ class CurvingModel:
         }
 
     def track_inputs(self, w, t, ops=NumpyOps) -> dict:
-        """Cant angle ``theta`` (rad), its rate ``dtheta`` (rad/s) and the curvature ``kappa``
-        (1/m) of the track at wheelset ``w`` (an index or an array of them) at time ``t``."""
+        """The prescribed inputs of wheelset ``w`` (an index or an array of them) at time ``t``:
+        the track's cant angle ``theta`` (rad), its rate ``dtheta`` (rad/s), its ``cos_theta``
+        and curvature ``kappa`` (1/m); the wheel loads ``load_left``, ``load_right`` (N, see
+        :meth:`wheel_loads`) and ``weight_lateral``, the loads' component along the frame's y
+        (-(Q_L + Q_R) sin theta, N). All are functions of time alone."""
         V, case = self.speed, self.case
         sw = V * t + (
             self.x[3 + np.asarray(w)] if isinstance(w, np.ndarray) else float(self.x[3 + w])
         )
+        th, k = case.theta(sw, ops), case.kappa(sw, ops)
+        left, right = self.wheel_loads(w, t, ops, {"theta": th, "kappa": k})
         return {
-            "theta": case.theta(sw, ops),
+            "theta": th,
             "dtheta": V * case.theta_rate(sw, ops),
-            "kappa": case.kappa(sw, ops),
+            "kappa": k,
+            "cos_theta": ops.cos(th),
+            "load_left": left,
+            "load_right": right,
+            "weight_lateral": -(left + right) * ops.sin(th),
         }
 
     def wheel_loads(self, w, t, ops=NumpyOps, inputs: dict | None = None):
@@ -231,8 +258,8 @@ class CurvingModel:
         at time t, N: quasi-static load transfer of the unbalanced acceleration of the masses
         the wheelset carries (a quarter of the car body, half its bogie frame, itself), taken
         at the wheelset's own track position (one cant and curvature per wheelset keeps the
-        compiled expression small; in the full curve it is exact). ``inputs``: the wheelset's
-        :meth:`track_inputs`, if already at hand."""
+        compiled expression small; in the full curve it is exact). ``inputs``: the cant
+        ``theta`` and curvature ``kappa`` at the wheelset, if already at hand."""
         V = self.speed
         shares = np.asarray(self.load_shares)[w]  # (3, 3) or (n, 3, 3): mass, height, x
         mass = shares[..., 0].sum(axis=-1)
@@ -271,6 +298,16 @@ class CurvingModel:
             forces[i] = f
         return forces
 
+    def input_breaks(self) -> np.ndarray:
+        """Times (s) at which a prescribed input changes its piece: the frame origin or a body
+        passing either end of the transition. Between them every input (cant, curvature, the
+        frame's and the track offsets' forces) is a polynomial of degree <= 3 in time (the
+        clothoid's curvature is linear in distance, its offsets cubic)."""
+        ends = (self.case.tangent, self.case.tangent + self.case.transition)
+        times = {(e - d) / self.speed for e in ends for d in (0.0, *map(float, self.x))}
+        inside = sorted(t for t in times if 0.0 < t < self.end_time)
+        return np.array([t for i, t in enumerate(inside) if i == 0 or t - inside[i - 1] > 1e-9])
+
     # --- state-dependent forces ----------------------------------------------------------
 
     def wheelset(self, w: int, t, y, psi, beta_dummy, dy, dpsi, dbeta, ops=NumpyOps) -> dict:
@@ -282,13 +319,23 @@ class CurvingModel:
         )
 
     def wheelset_relative(
-        self, w: int, t, u, psi_rel, du, dpsi_rel, dbeta, ops=NumpyOps, inputs=None
+        self,
+        w: int,
+        t,
+        u,
+        psi_rel,
+        du,
+        dpsi_rel,
+        dbeta,
+        ops=NumpyOps,
+        inputs=None,
+        tread_loads=None,
     ) -> dict:
         """Wheel-rail forces on wheelset ``w`` from its displacement ``u`` (m) and yaw
         ``psi_rel`` (rad) relative to the track centreline's position and heading in the frame,
         their rates, and the spin-rate perturbation. ``inputs``: the wheelset's
         :meth:`track_inputs` at ``t`` if already at hand (the Exudyn route passes them as
-        compiled leaves).
+        compiled leaves); ``tread_loads``: see :func:`wheelset_forces`.
 
         Adds ``generalized`` = (force along the frame's y, yaw moment, spin moment) as one
         ``ops.vector``, the displacement relative to the rails ``y_rel`` = u + r0 theta (the
@@ -297,17 +344,24 @@ class CurvingModel:
         """
         r0 = self.contact.r0
         inputs = self.track_inputs(w, t, ops) if inputs is None else inputs
-        th = inputs["theta"]
-        y_rel = u + r0 * th
+        y_rel = u + r0 * inputs["theta"]
         dy_rel = du + r0 * inputs["dtheta"]
-        loads = self.wheel_loads(w, t, ops, inputs)
+        loads = inputs["load_left"], inputs["load_right"]
         out = wheelset_forces(
-            self.contact, y_rel, psi_rel, dy_rel, dpsi_rel, dbeta, inputs["kappa"], loads, ops
+            self.contact,
+            y_rel,
+            psi_rel,
+            dy_rel,
+            dpsi_rel,
+            dbeta,
+            inputs["kappa"],
+            loads,
+            ops,
+            tread_loads,
         )
         # the rails' forces on the frame's y: T cos(theta) - P sin(theta), as one vector
-        generalized = ops.mult(out["vector"], ops.vector([ops.cos(th), 1.0, 1.0]))
-        total = loads[0] + loads[1]
-        generalized = generalized + ops.vector([-total * ops.sin(th), 0.0, 0.0])
+        generalized = ops.mult(out["vector"], ops.vector([inputs["cos_theta"], 1.0, 1.0]))
+        generalized = generalized + ops.vector([inputs["weight_lateral"], 0.0, 0.0])
         out.update(generalized=generalized, y_rel=y_rel, psi_rel=psi_rel, loads=loads)
         return out
 
@@ -353,8 +407,10 @@ class CurvingModel:
         ]
 
     def bump_stop(self, bogie: int, car, bog, ops=NumpyOps):
-        """Generalized bump-stop forces on the car body (y, roll, yaw) and bogie ``bogie``
-        (0 front, 1 rear) (y, roll, yaw) from their coordinates; also the displacement."""
+        """Bump stop between the car body and bogie ``bogie`` (0 front, 1 rear) from their
+        coordinates (y, roll, yaw each): ``(forces, delta)``, the generalized forces on car
+        body and bogie as one 6-vector ``f * levers`` (``ops.vector``; the force evaluated
+        once) and the stop's relative lateral displacement (m)."""
         xb = float(self.x[1 + bogie])
         hc, hb, z = float(self.height[0]), float(self.height[1 + bogie]), self.bump_height
         # lateral displacement of the stop's point on each body: y + x_rel yaw - z_rel roll
@@ -362,7 +418,10 @@ class CurvingModel:
         on_car = car[0] + xb * car[2] - (z - hc) * car[1]
         delta = on_bogie - on_car
         f = self.bump_force(delta, ops)  # pushes the bogie back: -f on it, +f on the car
-        return (f, -f * (z - hc), f * xb), (-f, f * (z - hb), 0.0), delta
+        levers = ops.vector([1.0, -(z - hc), xb, -1.0, z - hb, 0.0])
+        if isinstance(f, np.ndarray) and f.ndim:  # histories: one column per sample
+            levers = levers.reshape(6, *([1] * f.ndim))
+        return f * levers, delta
 
     # --- the right-hand side (numpy) -----------------------------------------------------
 
@@ -386,9 +445,8 @@ class CurvingModel:
             f[ib] += g["generalized"][2]
         car = ql[0:3]
         for b in range(2):
-            fc, fb, _ = self.bump_stop(b, car, ql[3 + 3 * b : 6 + 3 * b], _FloatOps)
-            f[list(BODY_DOFS[0])] += fc
-            f[list(BODY_DOFS[1 + b])] += fb
+            g, _ = self.bump_stop(b, car, ql[3 + 3 * b : 6 + 3 * b], _FloatOps)
+            f[list(BODY_DOFS[0] + BODY_DOFS[1 + b])] += g
         return f
 
     def rhs(self):

@@ -78,7 +78,18 @@ def _saturation_factor(ops, beta):
     return (ops.pow(ops.minimum(beta, 3.0) - 4.5, 2.0) + 6.75) / (9.0 * ops.maximum(beta, 3.0))
 
 
-def wheelset_forces(p: WheelsetContactParameters, y, psi, dy, dpsi, dbeta, kappa, loads, ops=None):
+def wheelset_forces(
+    p: WheelsetContactParameters,
+    y,
+    psi,
+    dy,
+    dpsi,
+    dbeta,
+    kappa,
+    loads,
+    ops=None,
+    tread_loads=None,
+):
     """Wheel-rail forces on one wheelset.
 
     Parameters
@@ -92,6 +103,12 @@ def wheelset_forces(p: WheelsetContactParameters, y, psi, dy, dpsi, dbeta, kappa
         Track curvature at the wheelset, 1/m.
     loads
         ``(Q_left, Q_right)``: vertical (track-normal) wheel loads, N.
+    tread_loads
+        ``(N_left, N_right)``: the tread normal loads to use (N), if the caller carries them
+        as unknowns of its own (the Exudyn route solves them as algebraic coordinates, so that
+        the compiled expression holds them as leaves); None computes them here. Either way
+        ``tread_normal_equation`` is their defining expression, Q minus the flange's vertical
+        component (at least 1 N).
 
     Returns
     -------
@@ -130,11 +147,14 @@ def wheelset_forces(p: WheelsetContactParameters, y, psi, dy, dpsi, dbeta, kappa
         # F_lin / (mu N_f), signed: Kalker's f22 ~ N^(2/3) over mu N leaves N^(-1/3); the
         # 1 N inside keeps it finite without contact, where N_f = 0 zeroes the force anyway
         b_f = -cf * xi_f * ops.pow(n_f + MIN_NORMAL_LOAD, -1.0 / 3.0)
-        f_t = mu * n_f * ops.sign(b_f) * _saturated(ops, ops.abs(b_f))
-        flange_lat = s_k * (f_t * cos_d - n_f * sin_d)
-        flange_vert = n_f * cos_d + f_t * sin_d
+        # friction over mu N_f (odd, saturated); N_f factored out so it is evaluated once
+        friction = ops.sign(b_f) * _saturated(ops, ops.abs(b_f))
+        f_t = mu * n_f * friction
+        flange_lat = s_k * n_f * (mu * cos_d * friction - sin_d)
+        flange_vert = n_f * (cos_d + mu * sin_d * friction)
         # tread
-        n_t = ops.maximum(q_k - flange_vert, MIN_NORMAL_LOAD)
+        n_t_equation = ops.maximum(q_k - flange_vert, MIN_NORMAL_LOAD)
+        n_t = n_t_equation if tread_loads is None else tread_loads[0 if s_k > 0 else 1]
         rho = ops.pow(n_t / p.n0, -1.0 / 3.0)
         xi_x = s_k * x_common - slip
         # b = (bx, by) = rho (-cx xi_x, -cy xi_y) + (0, -cs phi); |b| = beta
@@ -154,6 +174,7 @@ def wheelset_forces(p: WheelsetContactParameters, y, psi, dy, dpsi, dbeta, kappa
         rail_lat = fy - s_k * n_t * (p.conicity + s_k * p.eps_over_a * y) + flange_lat
         for key, value in (
             ("tread_normal", n_t),
+            ("tread_normal_equation", n_t_equation),
             ("fx", fx),
             ("fy", fy),
             ("flange_normal", n_f),
@@ -175,6 +196,7 @@ def wheelset_forces(p: WheelsetContactParameters, y, psi, dy, dpsi, dbeta, kappa
 
 _PER_WHEEL = (
     "tread_normal",
+    "tread_normal_equation",
     "fx",
     "fy",
     "flange_normal",

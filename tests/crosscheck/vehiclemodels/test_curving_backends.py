@@ -1,6 +1,6 @@
-"""Two routes to the curving indices: Exudyn (symbolic forces, DOPRI5, wheelset coordinates
-relative to the track) against the reference (numpy, SciPy LSODA, one track-following frame);
-and the simulated steady state against the quasi-static solution."""
+"""Two routes to the curving indices: Exudyn (symbolic forces, implicit generalized-alpha,
+wheelset coordinates relative to the track) against the reference (numpy, SciPy LSODA, one
+track-following frame); and the simulated steady state against the quasi-static solution."""
 
 import numpy as np
 import pytest
@@ -30,6 +30,31 @@ def test_backends_agree_on_peaks_within_3_percent_and_end_values_within_1(short_
     assert np.allclose(ex.steady_angle_of_attack, ref.steady_angle_of_attack, rtol=0.01)
     assert np.allclose(ex.steady_lv, ref.steady_lv, rtol=0.01)
     assert curving_index(ex, ref) == pytest.approx(2.0, rel=0.03)
+
+
+def test_exudyn_runs_in_one_process_do_not_leak_into_each_other(short_runs):
+    """A later system in the same process once saw its track inputs baked in as zeros (named
+    symbolic reals created with recording off); a run after another must equal a fresh one."""
+    v = load_vehicle("he_mcphee_2005")
+    backend = get_backend("exudyn")
+    other = curving_performance(v, backend, SHORT, 25.0)
+    again = curving_performance(v, backend, SHORT, 30.0)
+    first = short_runs["exudyn"]
+    assert np.abs(other.peak_angle_of_attack).max() > 1e-3  # the 25 m/s run curved too
+    np.testing.assert_allclose(again.q, first.q, rtol=0, atol=1e-12)
+
+
+def test_exudyn_step_refinement_converges_towards_the_reference(short_runs):
+    """Halving the implicit step brings the peaks closer to the reference (second order)."""
+    v = load_vehicle("he_mcphee_2005")
+    ref = short_runs["reference"]
+    errors = []
+    for step in (0.02, 0.01, 0.005):
+        r = curving_performance(
+            v, get_backend("exudyn"), SHORT, 30.0, CurvingOptions(time_step=step)
+        )
+        errors.append(np.abs(r.peak_lv / ref.peak_lv - 1).max())
+    assert errors[2] < errors[1] < errors[0]
 
 
 def test_result_exports(short_runs, tmp_path):

@@ -40,6 +40,14 @@ def test_bad_speed_is_refused_before_any_model(speed):
         curving_performance(load_vehicle("manchester"), _Exploding(), CurveCase(), speed)
 
 
+def test_tangent_shorter_than_the_vehicle_front_is_refused_before_any_model():
+    """The leading wheelset (10.78 m ahead of the centre) must start on straight track."""
+    with pytest.raises(CurvingInputError, match=r"tangent: must be >= 10\.78 m for this vehicle"):
+        curving_performance(
+            load_vehicle("he_mcphee_2005"), _Exploding(), CurveCase(tangent=5.0), 25.0
+        )
+
+
 def test_bad_options_are_refused():
     with pytest.raises(CurvingInputError, match="flange_angle_deg"):
         CurvingOptions(flange_angle_deg=90.0)
@@ -49,6 +57,8 @@ def test_bad_options_are_refused():
         CurvingOptions(friction_coefficient=1.5)
     with pytest.raises(CurvingInputError, match="index_values"):
         CurvingOptions(index_values="mean")
+    with pytest.raises(CurvingInputError, match="time_step: must be > 0 and < 0.05 s"):
+        CurvingOptions(time_step=0.1)
 
 
 def test_track_functions_are_consistent():

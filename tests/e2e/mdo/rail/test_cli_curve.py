@@ -8,7 +8,7 @@ from cli_runner import railmdo
 
 def test_curve_json_and_plot(tmp_path):
     png = tmp_path / "curve.png"
-    args = ["--tangent", "5", "--transition", "20", "--curve-length", "20", "--speed-kmh", "144"]
+    args = ["--tangent", "12", "--transition", "20", "--curve-length", "20", "--speed-kmh", "144"]
     out = railmdo("curve", *args, "--backend", "exudyn", "--json", "--plot", str(png), cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     r = json.loads(out.stdout)

@@ -15,9 +15,9 @@ from railmdo.mdo.rail.report import (  # noqa: E402
 )
 
 VARS = ["k1x", "k1y", "k2y", "c2y", "k2z", "c2z"]
-# A short curve keeps a curving run near 2 s (the default 500 m case takes about 18 s on one
-# core today: see benchmarks/curving.py); the study's machinery is what is tested here.
-SHORT_CURVE = {"case": {"tangent": 5.0, "transition": 10.0, "curve_length": 10.0}, "speed": 30.0}
+# A short curve (its tangent just reaches the leading wheelset) keeps each curving run short;
+# the study's machinery is what is tested here.
+SHORT_CURVE = {"case": {"tangent": 12.0, "transition": 10.0, "curve_length": 10.0}, "speed": 30.0}
 
 
 def small(tmp_path, **extra):
