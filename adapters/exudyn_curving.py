@@ -56,9 +56,13 @@ from railmdo.vehiclemodels.wheelrail import MIN_NORMAL_LOAD
 esym = exu.symbolic
 #: The integrator: implicit (the spin coordinates are stiff), fixed step, modified Newton.
 SOLVER = exu.DynamicSolverType.GeneralizedAlpha
-#: Newton's relative tolerance: below the step's own truncation error (1e-8 changes the
-#: results by less than 1e-8 relative and doubles the iterations).
-NEWTON_TOLERANCE = 1e-4
+#: Newton's convergence: the residual's L2 norm below NEWTON_FORCE_TOLERANCE (N, N m; 2e-5 of
+#: a static wheel load). Exudyn's relative criterion (decrease by a factor from each step's
+#: first residual) is set out of the way: it asked for about four evaluations per step where
+#: the forces were already balanced to a newton. Against a run at 1e-8 N the histories differ
+#: by 1e-4 of their size (10 N: 1e-3, and 25 % fewer evaluations).
+NEWTON_FORCE_TOLERANCE = 1.0
+NEWTON_RELATIVE_TOLERANCE = 1e-10
 #: Generalized-alpha's spectral radius at infinity: damps the spin coordinates' unresolved
 #: stiff response, keeps the resolved modes (0.8 changes the peaks by <0.1 % against 0.9).
 SPECTRAL_RADIUS = 0.8
@@ -180,7 +184,8 @@ def _named(name: str, value: float):
 class TimeInputs:
     """Prescribed inputs as compiled piecewise polynomials in time.
 
-    Each channel (a function of time alone, numpy) is interpolated per piece between
+    Each channel (a function of time alone; ``channels`` gives them all, numpy, at an array of
+    times) is interpolated per piece between
     ``model.input_breaks()`` by a polynomial in ``u = (t - t_mid) / half``, in [-1, 1] on the
     piece, of the lowest degree (at most 5) that matches it within ``TOLERANCE`` (relative to
     the channel's size) at eleven points of every piece. The track's inputs are cubics there
@@ -192,7 +197,9 @@ class TimeInputs:
     MAX_DEGREE = 5
     TOLERANCE = 1e-10
 
-    def __init__(self, model: CurvingModel, channels: dict[str, Callable]) -> None:
+    def __init__(
+        self, model: CurvingModel, channels: Callable[[np.ndarray], dict[str, np.ndarray]]
+    ) -> None:
         self.starts = np.concatenate([[0.0], model.input_breaks()])
         ends = np.concatenate([self.starts[1:], [model.end_time]])
         mids, halves = 0.5 * (self.starts + ends), 0.5 * (ends - self.starts)
@@ -202,17 +209,15 @@ class TimeInputs:
         # names unique per instance: several systems in one process never share a name
         tag = next(_INSTANCES)
         self.t_mid = _named(f"t_mid_{tag}", 0.0)
-        self.inv_half = _named(f"inv_half_{tag}", 1.0)
-        self.pieces = [
-            (float(m), 1.0 / max(float(h), 1e-12)) for m, h in zip(mids, halves, strict=True)
-        ]
+        self.mids = mids
         self.reals: dict[str, list] = {}
         self.table: dict[str, np.ndarray] = {}
         vander = np.polynomial.polynomial.polyvander(u, self.MAX_DEGREE)  # (11, n)
         # least-squares fits of each degree through the Chebyshev points, for all pieces at once
         fits = [np.linalg.pinv(vander[:n, : d + 1]) for d in range(n)]
-        for name, fn in channels.items():
-            values = fn((mids[:, None] + halves[:, None] * u).ravel()).reshape(len(mids), -1)
+        samples = channels((mids[:, None] + halves[:, None] * u).ravel())
+        for name, flat in samples.items():
+            values = flat.reshape(len(mids), -1)
             scale = np.abs(values).max()
             for degree in range(-1, n):
                 if degree < 0:
@@ -227,22 +232,23 @@ class TimeInputs:
                     f"input {name} departs from a quintic between the track's kinks by "
                     f"{worst / scale:.1e} of its size (tolerance {self.TOLERANCE:g})"
                 )
-            self.table[name] = coef
+            # in tau = t - t_mid = half u: the compiled Horner scheme skips the scaling
+            self.table[name] = coef / halves[:, None] ** np.arange(coef.shape[1])
             self.reals[name] = [_named(f"{name}_{k}_{tag}", 0.0) for k in range(coef.shape[1])]
         self.piece = -1
         self.select(0.0)
 
     def expr(self, name: str, t):
-        """The channel at the solver's time ``t`` (symbolic; Horner in u)."""
+        """The channel at the solver's time ``t`` (symbolic; Horner in t - t_mid)."""
         c = self.reals[name]
         if not c:
             return 0.0
         if len(c) == 1:
             return c[0]
-        u = (t - self.t_mid) * self.inv_half
+        tau = t - self.t_mid
         out = c[-1]
         for coefficient in reversed(c[:-1]):
-            out = coefficient + u * out
+            out = coefficient + tau * out
         return out
 
     def select(self, t: float) -> bool:
@@ -250,32 +256,28 @@ class TimeInputs:
         piece = max(bisect.bisect_right(self.starts, t + 1e-12) - 1, 0)
         if piece != self.piece:
             self.piece = piece
-            mid, inv_half = self.pieces[piece]
-            self.t_mid.SetValue(mid)
-            self.inv_half.SetValue(inv_half)
+            self.t_mid.SetValue(float(self.mids[piece]))
             for name, reals in self.reals.items():
                 for real, value in zip(reals, self.table[name][piece], strict=True):
                     real.SetValue(float(value))
         return True
 
 
-def time_channels(model: CurvingModel) -> dict[str, Callable]:
-    """The prescribed inputs as numpy functions of time: ``f{i}`` the time-only generalized
-    force on coordinate i (frame motion, cant inputs, the wheelsets' track offsets; N or N m),
-    and per wheelset its :meth:`CurvingModel.track_inputs` (``theta{w}``, ``load_left{w}``...)."""
-    channels: dict[str, Callable] = {}
-    for i in range(N_DOF):
+def time_channels(model: CurvingModel) -> Callable[[np.ndarray], dict[str, np.ndarray]]:
+    """The prescribed inputs as one numpy function of time giving every channel: ``f{i}`` the
+    time-only generalized force on coordinate i (frame motion, cant inputs, the wheelsets'
+    track offsets; N or N m), and per wheelset its :meth:`CurvingModel.track_inputs`
+    (``theta{w}``, ``load_left{w}``...)."""
 
-        def force(t, i=i):
-            frame = model.frame_forces(t, NumpyOps, (i,))[i]
-            return np.broadcast_to(frame + model.offset_forces(t, NumpyOps, (i,))[i], t.shape)
+    def channels(t: np.ndarray) -> dict[str, np.ndarray]:
+        frame = model.frame_forces(t, NumpyOps)
+        offset = model.offset_forces(t, NumpyOps)
+        out = {f"f{i}": np.broadcast_to(frame[i] + offset[i], t.shape) for i in range(N_DOF)}
+        for w in range(4):
+            track = model.track_inputs(w, t)
+            out.update({f"{key}{w}": np.broadcast_to(track[key], t.shape) for key in TRACK_INPUTS})
+        return out
 
-        channels[f"f{i}"] = force
-    for w in range(4):
-        for key in TRACK_INPUTS:
-            channels[f"{key}{w}"] = lambda t, w=w, key=key: np.broadcast_to(
-                model.track_inputs(w, t)[key], t.shape
-            )
     return channels
 
 
@@ -315,16 +317,15 @@ def build_system(model: CurvingModel):
     def forces(t, dofs):
         return [inputs.expr(f"f{d}", t) for d in dofs]
 
-    # The tread normal loads (left, right) of each wheelset, over the static wheel load, as
-    # algebraic coordinates (no mass; their force is the residual of their defining equation,
-    # Newton solves it with the rest): the compiled forces then read each load as a leaf
-    # instead of re-evaluating its expression (load transfer, flange) at every use.
-    n0 = model.contact.n0
+    # The tread normal loads (left, right; N) of each wheelset as algebraic coordinates (no
+    # mass; their force is the residual of their defining equation, Newton solves it with the
+    # rest): the compiled forces then read each load as a leaf instead of re-evaluating its
+    # expression (load transfer, flange) at every use.
     embed = esym.Matrix([[float(i == j) for j in range(3)] for i in range(5)])
     rec.keep.append(embed)
     for w, dofs in enumerate(WHEELSET_DOFS):
-        start = model.track_inputs(w, 0.0)
-        loads = [start["load_left"] / n0, start["load_right"] / n0]
+        start = model.track_inputs(w, model.quiet_until)
+        loads = [float(start["load_left"]), float(start["load_right"])]
         helper = mbs.AddNode(
             {
                 "nodeType": "GenericODE2",
@@ -338,10 +339,10 @@ def build_system(model: CurvingModel):
         def wheelset(t, q, qt, w=w, dofs=dofs):
             track = {key: inputs.expr(f"{key}{w}", t) for key in TRACK_INPUTS}
             # a Newton iterate may pass below zero, where rho = N^(-1/3) is not real
-            tread = tuple(esym.max(n0 * q[k], MIN_NORMAL_LOAD) for k in (3, 4))
+            tread = tuple(esym.max(q[k], MIN_NORMAL_LOAD) for k in (3, 4))
             g = model.wheelset_relative(w, t, q[0], q[1], qt[0], qt[1], qt[2], ops, track, tread)
             left, right = g["tread_normal_equation"]
-            residual = _vector([0.0, 0.0, 0.0, left - n0 * q[3], right - n0 * q[4]])
+            residual = _vector([0.0, 0.0, 0.0, left - q[3], right - q[4]])
             return embed * (g["generalized"] + _vector(forces(t, dofs))) + residual
 
         rec.add([nodes[3 + w], helper], wheelset, coordinates=5)
@@ -354,6 +355,7 @@ def build_system(model: CurvingModel):
             return g + _vector(car + forces(t, BODY_DOFS[1 + b]))
 
         rec.add([nodes[0], nodes[1 + b]], bump)
+    inputs.select(model.quiet_until)
     mbs.SetPreStepUserFunction(lambda mbs, t: inputs.select(t))
     rec.keep.append(inputs)
 
@@ -379,17 +381,18 @@ def build_system(model: CurvingModel):
     return sc, mbs, nodes, rec, sensors
 
 
-def settings(model: CurvingModel) -> exu.SimulationSettings:
-    """Generalized-alpha at the options' fixed step, modified Newton; no files, no output,
-    every step recorded by the sensors."""
-    opt = model.options
+def settings(start: float, end: float, step: float) -> exu.SimulationSettings:
+    """Generalized-alpha from ``start`` to ``end`` (s) at a fixed step of at most ``step``,
+    modified Newton; no files, no output, every step recorded by the sensors."""
     s = exu.SimulationSettings()
     ti = s.timeIntegration
-    ti.endTime = model.end_time
-    ti.numberOfSteps = int(np.ceil(model.end_time / opt.time_step))
+    ti.startTime = start
+    ti.endTime = end
+    ti.numberOfSteps = max(1, int(np.ceil((end - start) / step - 1e-9)))
     ti.verboseMode = 0
     ti.newton.useModifiedNewton = True
-    ti.newton.relativeTolerance = NEWTON_TOLERANCE
+    ti.newton.relativeTolerance = NEWTON_RELATIVE_TOLERANCE
+    ti.newton.absoluteTolerance = NEWTON_FORCE_TOLERANCE
     ti.generalizedAlpha.spectralRadius = SPECTRAL_RADIUS
     # the algebraic load coordinates have no mass; the run starts at rest on tangent track,
     # where every acceleration is zero
@@ -400,6 +403,17 @@ def settings(model: CurvingModel) -> exu.SimulationSettings:
     s.show.statistics = False
     s.show.computationTime = False
     return s
+
+
+def _stored(mbs, sensors) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Times and (q, q', q'') in the 21 coordinates at the solver's steps of the last solve."""
+    data = [mbs.GetSensorStoredData(sn) for sn in sensors]
+    n = min(len(d) for d in data)
+    raw = [np.zeros((n, N_DOF)) for _ in range(3)]
+    for k, dofs in enumerate(NODE_DOFS):
+        for j in range(3):
+            raw[j][:, list(dofs)] = data[3 * k + j][:n, 1:4]
+    return data[0][:n, 0], raw
 
 
 def _hermite(ts: np.ndarray, y: np.ndarray, dy: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -420,29 +434,29 @@ def build(vehicle: Vehicle, case: CurveCase, speed: float, options: CurvingOptio
 def simulate(
     vehicle: Vehicle, case: CurveCase, speed: float, options: CurvingOptions
 ) -> CurvingHistory:
-    """Integrate the curving model in Exudyn (DOPRI5, symbolic forces in compiled code)."""
+    """Integrate the curving model in Exudyn (generalized-alpha over
+    :meth:`CurvingModel.integration_segments`, symbolic forces in compiled code)."""
     t0 = time.perf_counter()
     model = build(vehicle, case, speed, options)
     sc, mbs, nodes, rec, sensors = build_system(model)
-    s = settings(model)
     build_time = time.perf_counter() - t0
     t1 = time.perf_counter()
     printing = exu.config.printToConsole
     exu.config.printToConsole = False  # Exudyn's warnings go to stdout: keep it machine-readable
+    pieces = []
     try:
-        ok = mbs.SolveDynamic(s, solverType=SOLVER)
+        # nothing moves before the leading wheelset reaches the transition: start there; each
+        # segment starts from where the last ended (updateInitialValues)
+        for start, end, step in model.integration_segments():
+            ok = mbs.SolveDynamic(settings(start, end, step), SOLVER, updateInitialValues=True)
+            if ok is False:
+                raise RuntimeError("exudyn curving integration failed")
+            pieces.append(_stored(mbs, sensors))
     finally:
         exu.config.printToConsole = printing
     wall = time.perf_counter() - t1
-    if ok is False:
-        raise RuntimeError("exudyn curving integration failed")
-    data = [mbs.GetSensorStoredData(sn) for sn in sensors]
-    n = min(len(d) for d in data)
-    steps = data[0][:n, 0]
-    raw = [np.zeros((n, N_DOF)) for _ in range(3)]  # q, q', q'' at the solver's steps
-    for k, dofs in enumerate(NODE_DOFS):
-        for j in range(3):
-            raw[j][:, list(dofs)] = data[3 * k + j][:n, 1:4]
+    steps = np.concatenate([p[0] for p in pieces])
+    raw = [np.concatenate([p[1][j] for p in pieces]) for j in range(3)]
     keep = np.concatenate([[True], np.diff(steps) > 0])  # drop repeated samples
     steps, raw = steps[keep], [r[keep] for r in raw]
     t = np.arange(0.0, model.end_time + 1e-9, options.output_interval)
@@ -463,7 +477,10 @@ def simulate(
         backend="exudyn",
         wall_time=wall,
         build_time=build_time,
-        solver=f"exudyn {SOLVER.name} step {options.time_step * 1e3:g} ms",
+        solver=(
+            f"exudyn {SOLVER.name} step {options.time_step * 1e3:g} ms, "
+            f"{options.settled_step * 1e3:g} ms from {options.settle_time:g} s after the transition"
+        ),
     )
 
 

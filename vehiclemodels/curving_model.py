@@ -80,8 +80,17 @@ class CurvingOptions:
         Relative tolerance of the adaptive integrators (> 1e-12 and < 1e-2): the reference
         route's.
     time_step
-        Step of the fixed-step implicit integrator, s (> 0 and < 0.05): the Exudyn route's
-        (10 ms resolves the curving transients to about 1 % on the peaks, see docs/physics.md).
+        Step of the fixed-step implicit integrator, s (> 0 and < 0.05): the Exudyn route's,
+        from the leading wheelset's entry into the transition until ``settle_time`` after the
+        last body has left it (10 ms resolves the curving transients to about 1 % on the
+        peaks, see docs/physics.md).
+    settle_time
+        Time after the transition's last kink (the rear wheelset entering the full curve)
+        that still runs at ``time_step``, s (> 0 and <= 60).
+    settled_step
+        Step of the Exudyn route in the constant curve after that, s (> 0 and <= 0.2;
+        ``time_step`` or less keeps one step throughout). The steady state of the implicit
+        scheme is the exact one whatever the step; 40 ms still resolves the car body's modes.
     output_interval
         Sampling interval of the stored history, s (> 0 and <= 0.1).
     steady_window
@@ -99,6 +108,8 @@ class CurvingOptions:
     friction_coefficient: float | None = None
     rtol: float = _param("", 1e-12, 1e-2, default=1e-6)
     time_step: float = _param("s", 0.0, 0.05, default=0.01)
+    settle_time: float = _param("s", 0.0, 60.0, default=3.0)
+    settled_step: float = _param("s", 0.0, 0.2, default=0.04)
     output_interval: float = _param("s", 0.0, 0.1, default=0.01)
     steady_window: float = _param("s", 0.0, 10.0, default=1.0)
     steady_tolerance: float = _param("", 0.0, 1.0, default=2e-3)
@@ -297,6 +308,25 @@ class CurvingModel:
                     f = f - kr * case.theta(sw, ops) - cr * V * case.theta_rate(sw, ops)
             forces[i] = f
         return forces
+
+    @property
+    def quiet_until(self) -> float:
+        """Time (s) before which every input is zero: the leading body reaches the transition.
+        A vehicle at rest on tangent track stays exactly at rest until then."""
+        lead = max(0.0, float(self.x.max()))
+        return max(0.0, (self.case.tangent - lead) / self.speed)
+
+    def integration_segments(self) -> list[tuple[float, float, float]]:
+        """``(start, end, step)`` of the fixed-step route (s): ``time_step`` from
+        :attr:`quiet_until` to ``settle_time`` after the last input break, ``settled_step``
+        from there to the end of the curve."""
+        opt, start, end = self.options, self.quiet_until, self.end_time
+        breaks = self.input_breaks()
+        settled = min(end, (float(breaks[-1]) if len(breaks) else start) + opt.settle_time)
+        segments = [(start, settled, opt.time_step)]
+        if end - settled > 1e-9 and opt.settled_step > opt.time_step:
+            segments.append((settled, end, opt.settled_step))
+        return segments
 
     def input_breaks(self) -> np.ndarray:
         """Times (s) at which a prescribed input changes its piece: the frame origin or a body

@@ -69,6 +69,11 @@ def _saturated(ops, beta):
     return 1.0 + ops.pow(ops.minimum(beta, 3.0) - 3.0, 3.0) / 27.0
 
 
+def _signed(s_k: float, x):
+    """s_k x for s_k = +1 or -1, without a multiplication by one in a compiled expression."""
+    return x if s_k > 0 else -x
+
+
 def _saturation_factor(ops, beta):
     """F_sat / F_lin of Shen-Hedrick-Elkins for beta = |F_lin| / (mu N) >= 0.
 
@@ -138,40 +143,45 @@ def wheelset_forces(
     slip = r0 * dbeta / V
     cx, cy, cs = p.f11 / (mu * p.n0), p.f22 / (mu * p.n0), p.f23 / (mu * p.n0)
     cf = p.f22 / (mu * p.n0 ** (2.0 / 3.0))
+    # rho = (N/N0)^(-1/3) = N^(-1/3) N0^(1/3): the constant goes into the coefficients it
+    # multiplies, so the compiled expression evaluates N^(-1/3) alone
+    c3 = p.n0 ** (1.0 / 3.0)
     out = {k: [] for k in _PER_WHEEL}
     vector = None
     for s_k, q_k in ((1.0, loads[0]), (-1.0, loads[1])):
         # flange: penalty on the lateral penetration beyond the clearance
-        n_f = p.flange_stiffness / sin_d * ops.maximum(s_k * y - p.clearance, 0.0)
-        xi_f = s_k * xi_y * cos_d
-        # F_lin / (mu N_f), signed: Kalker's f22 ~ N^(2/3) over mu N leaves N^(-1/3); the
-        # 1 N inside keeps it finite without contact, where N_f = 0 zeroes the force anyway
-        b_f = -cf * xi_f * ops.pow(n_f + MIN_NORMAL_LOAD, -1.0 / 3.0)
+        n_f = p.flange_stiffness / sin_d * ops.maximum(_signed(s_k, y) - p.clearance, 0.0)
+        # F_lin / (mu N_f), signed, for the flange creepage s_k xi_y cos(d): Kalker's f22 ~
+        # N^(2/3) over mu N leaves N^(-1/3); the 1 N inside keeps it finite without contact,
+        # where N_f = 0 zeroes the force anyway
+        b_f = (-cf * s_k * cos_d) * xi_y * ops.pow(n_f + MIN_NORMAL_LOAD, -1.0 / 3.0)
         # friction over mu N_f (odd, saturated); N_f factored out so it is evaluated once
         friction = ops.sign(b_f) * _saturated(ops, ops.abs(b_f))
-        f_t = mu * n_f * friction
-        flange_lat = s_k * n_f * (mu * cos_d * friction - sin_d)
+        flange_lat = n_f * ((s_k * mu * cos_d) * friction - s_k * sin_d)
         flange_vert = n_f * (cos_d + mu * sin_d * friction)
         # tread
         n_t_equation = ops.maximum(q_k - flange_vert, MIN_NORMAL_LOAD)
         n_t = n_t_equation if tread_loads is None else tread_loads[0 if s_k > 0 else 1]
-        rho = ops.pow(n_t / p.n0, -1.0 / 3.0)
-        xi_x = s_k * x_common - slip
+        root = ops.pow(n_t, -1.0 / 3.0)  # rho / N0^(1/3)
+        xi_x = _signed(s_k, x_common) - slip
         # b = (bx, by) = rho (-cx xi_x, -cy xi_y) + (0, -cs phi); |b| = beta
-        beta = ops.norm(rho * ops.vector([cx * xi_x, cy * xi_y]) + ops.vector([0.0, cs * phi]))
+        b_lin = ops.vector([(c3 * cx) * xi_x, (c3 * cy) * xi_y])
+        beta = ops.norm(root * b_lin + ops.vector([0.0, cs * phi]))
         g = _saturation_factor(ops, beta)
         # (fy, yaw moment, spin moment) / (mu N g) = rho W1 + W0: fy = mu N g by,
         # yaw = -s_k a fx + Mz with Mz = g f23 (N/N0) xi_y, spin = -r0 fx
-        w1 = ops.vector([-cy * xi_y, s_k * a * cx * xi_x, r0 * cx * xi_x])
+        w1 = ops.vector([(-c3 * cy) * xi_y, (c3 * s_k * a * cx) * xi_x, (c3 * r0 * cx) * xi_x])
         w0 = ops.vector([-cs * phi, cs * xi_y, 0.0])
         # the normal force's lateral component: cone angle plus the contact angle change
-        normal = ops.vector([-s_k * (p.conicity + s_k * p.eps_over_a * y), 0.0, 0.0])
-        wheel = n_t * ((mu * g) * (rho * w1 + w0) + normal) + ops.vector([flange_lat, 0.0, 0.0])
+        normal = ops.vector([(-s_k * p.conicity) - p.eps_over_a * y, 0.0, 0.0])
+        wheel = n_t * ((mu * g) * (root * w1 + w0) + normal) + ops.vector([flange_lat, 0.0, 0.0])
         vector = wheel if vector is None else vector + wheel
         # per-wheel values for the post-processing (not part of the compiled forces)
+        rho = c3 * root
         fx = -mu * n_t * g * rho * cx * xi_x
         fy = mu * n_t * g * (-cy * rho * xi_y - cs * phi)
         rail_lat = fy - s_k * n_t * (p.conicity + s_k * p.eps_over_a * y) + flange_lat
+        f_t, xi_f = mu * n_f * friction, s_k * xi_y * cos_d
         for key, value in (
             ("tread_normal", n_t),
             ("tread_normal_equation", n_t_equation),
