@@ -109,6 +109,10 @@ class SymbolicOps:
     def mult(v, w):
         return v.MultComponents(w)
 
+    @staticmethod
+    def scale(s, v):
+        return s * v
+
 
 def linear_part(vehicle: Vehicle) -> CurvingLinearPart:
     """M, K, C of the 17 lateral coordinates and the wheelset-roll columns, from Exudyn's
@@ -235,7 +239,8 @@ class TimeInputs:
             # in tau = t - t_mid = half u: the compiled Horner scheme skips the scaling
             self.table[name] = coef / halves[:, None] ** np.arange(coef.shape[1])
             self.reals[name] = [_named(f"{name}_{k}_{tag}", 0.0) for k in range(coef.shape[1])]
-        self.piece = -1
+        self.ends = ends
+        self.piece, self.low, self.high = -1, 1.0, 0.0
         self.select(0.0)
 
     def expr(self, name: str, t):
@@ -253,9 +258,13 @@ class TimeInputs:
 
     def select(self, t: float) -> bool:
         """Set the coefficients of the piece containing ``t``; True (for Exudyn's pre-step)."""
+        if self.low <= t < self.high:  # most steps: still in the same piece
+            return True
         piece = max(bisect.bisect_right(self.starts, t + 1e-12) - 1, 0)
         if piece != self.piece:
             self.piece = piece
+            self.low = float(self.starts[piece]) - 1e-12
+            self.high = float(self.ends[piece]) - 1e-12
             self.t_mid.SetValue(float(self.mids[piece]))
             for name, reals in self.reals.items():
                 for real, value in zip(reals, self.table[name][piece], strict=True):
@@ -317,22 +326,24 @@ def build_system(model: CurvingModel):
     def forces(t, dofs):
         return [inputs.expr(f"f{d}", t) for d in dofs]
 
-    # The tread normal loads (left, right; N) of each wheelset as algebraic coordinates (no
-    # mass; their force is the residual of their defining equation, Newton solves it with the
-    # rest): the compiled forces then read each load as a leaf instead of re-evaluating its
-    # expression (load transfer, flange) at every use.
-    embed = esym.Matrix([[float(i == j) for j in range(3)] for i in range(5)])
+    # The tread normal loads (left, right; N) and the flange frictions over mu N_f of each
+    # wheelset as algebraic coordinates (no mass; their force is the residual of their
+    # defining equation, Newton solves it with the rest): the compiled forces then read each
+    # as a leaf instead of re-evaluating its expression (load transfer, flange, saturation) at
+    # every use. Seven coordinates per object: symbolic vectors of eight or more corrupt the
+    # heap (ENGINE_NOTES).
+    embed = esym.Matrix([[float(i == j) for j in range(3)] for i in range(7)])
     rec.keep.append(embed)
     for w, dofs in enumerate(WHEELSET_DOFS):
         start = model.track_inputs(w, model.quiet_until)
-        loads = [float(start["load_left"]), float(start["load_right"])]
+        helpers = [float(start["load_left"]), float(start["load_right"]), 0.0, 0.0]
         helper = mbs.AddNode(
             {
                 "nodeType": "GenericODE2",
-                "referenceCoordinates": [0.0, 0.0],
-                "initialCoordinates": loads,
-                "initialCoordinates_t": [0.0, 0.0],
-                "numberOfODE2Coordinates": 2,
+                "referenceCoordinates": [0.0] * 4,
+                "initialCoordinates": helpers,
+                "initialCoordinates_t": [0.0] * 4,
+                "numberOfODE2Coordinates": 4,
             }
         )
 
@@ -340,12 +351,17 @@ def build_system(model: CurvingModel):
             track = {key: inputs.expr(f"{key}{w}", t) for key in TRACK_INPUTS}
             # a Newton iterate may pass below zero, where rho = N^(-1/3) is not real
             tread = tuple(esym.max(q[k], MIN_NORMAL_LOAD) for k in (3, 4))
-            g = model.wheelset_relative(w, t, q[0], q[1], qt[0], qt[1], qt[2], ops, track, tread)
+            g = model.wheelset_relative(
+                w, t, q[0], q[1], qt[0], qt[1], qt[2], ops, track, tread, (q[5], q[6])
+            )
             left, right = g["tread_normal_equation"]
-            residual = _vector([0.0, 0.0, 0.0, left - q[3], right - q[4]])
+            s_left, s_right = g["flange_friction_equation"]
+            residual = _vector(
+                [0.0, 0.0, 0.0, left - q[3], right - q[4], s_left - q[5], s_right - q[6]]
+            )
             return embed * (g["generalized"] + _vector(forces(t, dofs))) + residual
 
-        rec.add([nodes[3 + w], helper], wheelset, coordinates=5)
+        rec.add([nodes[3 + w], helper], wheelset, coordinates=7)
 
     for b in range(2):
 

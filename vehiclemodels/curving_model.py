@@ -189,6 +189,10 @@ class _FloatOps:
     def mult(v, w):
         return v * w
 
+    @staticmethod
+    def scale(s, v):
+        return s * v
+
 
 @dataclass(frozen=True)
 class CurvingModel:
@@ -360,12 +364,13 @@ class CurvingModel:
         ops=NumpyOps,
         inputs=None,
         tread_loads=None,
+        flange_frictions=None,
     ) -> dict:
         """Wheel-rail forces on wheelset ``w`` from its displacement ``u`` (m) and yaw
         ``psi_rel`` (rad) relative to the track centreline's position and heading in the frame,
         their rates, and the spin-rate perturbation. ``inputs``: the wheelset's
         :meth:`track_inputs` at ``t`` if already at hand (the Exudyn route passes them as
-        compiled leaves); ``tread_loads``: see :func:`wheelset_forces`.
+        compiled leaves); ``tread_loads``, ``flange_frictions``: see :func:`wheelset_forces`.
 
         Adds ``generalized`` = (force along the frame's y, yaw moment, spin moment) as one
         ``ops.vector``, the displacement relative to the rails ``y_rel`` = u + r0 theta (the
@@ -388,6 +393,7 @@ class CurvingModel:
             loads,
             ops,
             tread_loads,
+            flange_frictions,
         )
         # the rails' forces on the frame's y: T cos(theta) - P sin(theta), as one vector
         generalized = ops.mult(out["vector"], ops.vector([inputs["cos_theta"], 1.0, 1.0]))
@@ -448,10 +454,7 @@ class CurvingModel:
         on_car = car[0] + xb * car[2] - (z - hc) * car[1]
         delta = on_bogie - on_car
         f = self.bump_force(delta, ops)  # pushes the bogie back: -f on it, +f on the car
-        levers = ops.vector([1.0, -(z - hc), xb, -1.0, z - hb, 0.0])
-        if isinstance(f, np.ndarray) and f.ndim:  # histories: one column per sample
-            levers = levers.reshape(6, *([1] * f.ndim))
-        return f * levers, delta
+        return ops.scale(f, ops.vector([1.0, -(z - hc), xb, -1.0, z - hb, 0.0])), delta
 
     # --- the right-hand side (numpy) -----------------------------------------------------
 

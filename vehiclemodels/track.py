@@ -80,6 +80,13 @@ class NumpyOps:
         """Componentwise product of two vectors."""
         return v * w
 
+    @staticmethod
+    def scale(s, v):
+        """Scalar (or per-sample array) s times vector v (shape (n,) or (n, samples))."""
+        v, s = np.asarray(v), np.asarray(s)
+        extra = s.ndim - (v.ndim - 1)
+        return (v.reshape(v.shape + (1,) * extra) if extra > 0 else v) * s
+
 
 @dataclass(frozen=True)
 class CurveCase:

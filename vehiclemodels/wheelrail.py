@@ -2,8 +2,8 @@
 
 One definition, written against an ``ops`` namespace (numpy here, Exudyn's symbolic module in
 the Exudyn adapter, where it is recorded once and evaluated in compiled code). It therefore
-uses only arithmetic and ``ops.minimum / maximum / sqrt / pow / cos / sin``: no Python ``if``
-on state-dependent values.
+uses only arithmetic, ``ops.minimum / maximum / sqrt / pow / cos / sin`` and the vector operations
+``ops.vector / norm / mult / scale``: no Python ``if`` on state-dependent values.
 
 Conventions (see docs/physics.md, "Curving model"): wheel k = 0 left (+y, the outer rail of the
 right-hand curve), 1 right; ``s_k = +1, -1``. The wheelset's lateral displacement ``y`` and yaw
@@ -94,6 +94,7 @@ def wheelset_forces(
     loads,
     ops=None,
     tread_loads=None,
+    flange_frictions=None,
 ):
     """Wheel-rail forces on one wheelset.
 
@@ -114,6 +115,10 @@ def wheelset_forces(
         the compiled expression holds them as leaves); None computes them here. Either way
         ``tread_normal_equation`` is their defining expression, Q minus the flange's vertical
         component (at least 1 N).
+    flange_frictions
+        ``(S_left, S_right)``: the flange friction over mu N_f (signed, saturated) to use, if
+        the caller carries them as unknowns (as ``tread_loads``); ``flange_friction_equation``
+        is their definition.
 
     Returns
     -------
@@ -137,10 +142,11 @@ def wheelset_forces(
     ops = ops or NumpyOps
     V, a, r0, mu = p.speed, p.a, p.r0, p.friction
     cos_d, sin_d = math.cos(p.flange_angle), math.sin(p.flange_angle)
-    xi_y = dy / V - psi
-    phi = dpsi / V - kappa
-    x_common = a * kappa - a * dpsi / V - p.conicity * y / r0
-    slip = r0 * dbeta / V
+    # constants multiplied out first: each operation counts in a compiled expression
+    xi_y = (1.0 / V) * dy - psi
+    phi = (1.0 / V) * dpsi - kappa
+    x_common = a * kappa - (a / V) * dpsi - (p.conicity / r0) * y
+    slip = (r0 / V) * dbeta
     cx, cy, cs = p.f11 / (mu * p.n0), p.f22 / (mu * p.n0), p.f23 / (mu * p.n0)
     cf = p.f22 / (mu * p.n0 ** (2.0 / 3.0))
     # rho = (N/N0)^(-1/3) = N^(-1/3) N0^(1/3): the constant goes into the coefficients it
@@ -156,7 +162,10 @@ def wheelset_forces(
         # where N_f = 0 zeroes the force anyway
         b_f = (-cf * s_k * cos_d) * xi_y * ops.pow(n_f + MIN_NORMAL_LOAD, -1.0 / 3.0)
         # friction over mu N_f (odd, saturated); N_f factored out so it is evaluated once
-        friction = ops.sign(b_f) * _saturated(ops, ops.abs(b_f))
+        friction_equation = ops.sign(b_f) * _saturated(ops, ops.abs(b_f))
+        friction = (
+            friction_equation if flange_frictions is None else flange_frictions[0 if s_k > 0 else 1]
+        )
         flange_lat = n_f * ((s_k * mu * cos_d) * friction - s_k * sin_d)
         flange_vert = n_f * (cos_d + mu * sin_d * friction)
         # tread
@@ -170,7 +179,10 @@ def wheelset_forces(
         g = _saturation_factor(ops, beta)
         # (fy, yaw moment, spin moment) / (mu N g) = rho W1 + W0: fy = mu N g by,
         # yaw = -s_k a fx + Mz with Mz = g f23 (N/N0) xi_y, spin = -r0 fx
-        w1 = ops.vector([(-c3 * cy) * xi_y, (c3 * s_k * a * cx) * xi_x, (c3 * r0 * cx) * xi_x])
+        # xi_x and xi_y each enter once: w1 = xi_x (0, s_k a cx, r0 cx) + xi_y (-cy, 0, 0)
+        w1 = ops.scale(xi_x, ops.vector([0.0, c3 * s_k * a * cx, c3 * r0 * cx])) + ops.scale(
+            xi_y, ops.vector([-c3 * cy, 0.0, 0.0])
+        )
         w0 = ops.vector([-cs * phi, cs * xi_y, 0.0])
         # the normal force's lateral component: cone angle plus the contact angle change
         normal = ops.vector([(-s_k * p.conicity) - p.eps_over_a * y, 0.0, 0.0])
@@ -185,6 +197,7 @@ def wheelset_forces(
         for key, value in (
             ("tread_normal", n_t),
             ("tread_normal_equation", n_t_equation),
+            ("flange_friction_equation", friction_equation),
             ("fx", fx),
             ("fy", fy),
             ("flange_normal", n_f),
@@ -207,6 +220,7 @@ def wheelset_forces(
 _PER_WHEEL = (
     "tread_normal",
     "tread_normal_equation",
+    "flange_friction_equation",
     "fx",
     "fy",
     "flange_normal",
