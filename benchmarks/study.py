@@ -25,6 +25,7 @@ import numpy as np  # noqa: E402
 from railmdo.mdo.rail.disciplines import missing_disciplines  # noqa: E402
 from railmdo.mdo.rail.rail_study import RailStudy  # noqa: E402
 from railmdo.mdo.rail.report import sharing, union  # noqa: E402
+from railmdo.vehiclemodels.design import InfeasibleDesignError  # noqa: E402
 
 PAPER_HOURS_PER_RUN = 182.6
 PAPER = (3, 160, 260)  # weight sets, population, generations
@@ -42,10 +43,27 @@ def main(n_designs: int = 30, generations: int = 6) -> None:
     lo, hi = study.design_space.bounds
     rng = np.random.default_rng(0)
     names = study.design_space.names
-    designs = [
-        dict(zip(names, lo + (hi - lo) * rng.random(len(names)), strict=True))
-        for _ in range(n_designs)
-    ]
+
+    def feasible(n: int) -> tuple[list[dict], int]:
+        """n random designs within the bounds that are possible vehicles, and how many
+        impossible ones (rejected before any simulation, at no cost) were drawn on the way."""
+        out, rejected = [], 0
+        while len(out) < n:
+            x = dict(zip(names, lo + (hi - lo) * rng.random(len(names)), strict=True))
+            try:
+                study.design_space.vehicle(x)
+            except InfeasibleDesignError:
+                rejected += 1
+                continue
+            out.append(x)
+        return out, rejected
+
+    designs, rejected = feasible(n_designs)
+    print(
+        f"random designs within the bounds: {rejected} of {rejected + n_designs} impossible "
+        "vehicles (car body inertias breaking the triangle inequality), skipped; the costs "
+        "below are those of possible ones"
+    )
     for d in disciplines:  # warm-up: sessions, nominal curving result
         d.evaluate(designs[0])
     times = {d.name: [] for d in disciplines}
@@ -81,10 +99,7 @@ def main(n_designs: int = 30, generations: int = 6) -> None:
     from railmdo.mdo.formulations import Hybrid
 
     form = Hybrid().build(disciplines)
-    batch = [
-        dict(zip(names, lo + (hi - lo) * rng.random(len(names)), strict=True))
-        for _ in range(4 * n_designs)
-    ]
+    batch, _ = feasible(4 * n_designs)
     pool = ProcessPoolEvaluator(form, 2)
     try:
 

@@ -68,8 +68,10 @@ def test_result_exports(short_runs, tmp_path):
     assert (tmp_path / "curve.png").stat().st_size > 10_000
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("backend", ["exudyn", "reference"])
+@pytest.mark.parametrize(
+    "backend",
+    ["exudyn", pytest.param("reference", marks=pytest.mark.slow)],  # a reference run: ~20 s
+)
 def test_simulated_steady_state_equals_quasi_static_solution(backend):
     """Default case: the end of the curve reached steady state, and it solves the static
     equations (all rates zero but spin) to 0.1 % in every angle of attack and L/V."""

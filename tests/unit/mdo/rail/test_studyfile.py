@@ -28,10 +28,9 @@ def test_every_shipped_study_validates():
 def test_init_text_is_annotated_and_states_its_budget():
     text = shipped_text("default")
     assert "# Budget" in text and "5 minutes" in text
-    # curving is left out of the default until a run costs well under a second (about 18 s
-    # today), and the file says so
-    assert read_study_text(text).disciplines == ["stability", "ride"]
-    assert "Curving is left out of the default" in text
+    # the method's three disciplines, and the file says what a design costs
+    assert read_study_text(text).disciplines == ["stability", "ride", "curving"]
+    assert "curving ~156 ms" in text
 
 
 @pytest.mark.parametrize(
