@@ -14,10 +14,10 @@ or ``railmdo validate [--backend NAME] [--only ...] [--out DIR] [--json] [--all]
 
 Layout: :mod:`.catalogue` (the :class:`Case` record, :class:`Near` and :class:`Trend`
 expectations, discovery of the families), one module per family (:mod:`.stability`,
-:mod:`.contact`, :mod:`.mdo`), :mod:`.runner` (:func:`run`), :mod:`.result` (the result
-objects), :mod:`.report` (text, markdown, figures).
+:mod:`.contact`, :mod:`.ride`, :mod:`.curving`, :mod:`.mdo`), :mod:`.runner` (:func:`run`),
+:mod:`.result` (the result objects), :mod:`.report` (text, markdown, figures).
 
-Adding a family (ride, curving, ...) is one new module in this package, say ``ride.py``, that
+Adding a family (say wear) is one new module in this package, like ``ride.py``, that
 defines ``FAMILY = Family(name="ride", title=..., cases=(...), figures=...)``:
 
 - every case id starts with the family name (``"ride.fra_band_rms.class5"``);

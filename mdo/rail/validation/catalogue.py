@@ -206,7 +206,7 @@ class Family:
 
 #: Families announced but not (yet) in the catalogue, with the capability they will need: asked
 #: for with ``--only``, they are reported as "no cases yet" instead of failing.
-PLANNED = {"curving": Capability.CURVING}
+PLANNED: dict[str, Capability] = {}
 
 #: Report order of the known families; others follow by name.
 ORDER = ("stability", "contact", "ride", "curving", "mdo")

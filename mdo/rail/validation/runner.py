@@ -136,7 +136,7 @@ def run(
     ValidationResult
         ``.ok``, ``.rows``, ``.summary()``, ``.to_pandas()``, ``.plot(dir)``,
         ``.write_report(dir)``. Cases needing a capability the backend lacks are skipped with
-        the reason; families without cases (ride, curving until they land) are noted.
+        the reason; families announced in ``PLANNED`` without cases yet are noted.
     """
     names = parse_only(only)  # checked before any backend or model is built
     be = _backend(backend)

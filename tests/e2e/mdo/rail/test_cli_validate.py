@@ -30,7 +30,7 @@ def test_validate_exudyn_prints_the_table_and_writes_the_report(tmp_path):
     text = report.read_text()
     assert "# railmdo validation: backend `exudyn`" in text
     assert text.count("| pass |") == len(cases()) - slow
-    for stem in ("stability", "stability_root_locus", "contact", "ride", "mdo"):
+    for stem in ("stability", "stability_root_locus", "contact", "ride", "curving", "mdo"):
         png = tmp_path / "report" / f"{stem}.png"
         assert png.read_bytes()[:4] == b"\x89PNG" and png.stat().st_size > 20_000, stem
         assert f"![{stem}]({stem}.png)" in text
@@ -51,11 +51,11 @@ def test_validate_reference_json(tmp_path):
     assert data["counts"]["pass"] == len(cases()) - len(skipped)
 
 
-def test_validate_only_families_without_cases(tmp_path):
-    out = railmdo("validate", "--only", "ride,curving", cwd=tmp_path)
+def test_validate_only_runs_the_named_families(tmp_path):
+    out = railmdo("validate", "--only", "contact,mdo", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
-    if "ride" not in {c.family for c in cases()}:
-        assert "ride: no cases yet" in out.stdout
+    shown = {line.split()[0] for line in out.stdout.splitlines()[2:] if "." in line.split()[0]}
+    assert shown == {c.id for c in cases(["contact", "mdo"])}
     assert "PASSED" in out.stdout
 
 

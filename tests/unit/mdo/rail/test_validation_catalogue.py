@@ -46,7 +46,7 @@ class Nothing(BackendBase):
 def test_every_case_is_complete_and_computable():
     all_cases = cases()
     assert len({c.id for c in all_cases}) == len(all_cases)
-    assert {"stability", "contact", "mdo"} <= set(families())
+    assert {"stability", "contact", "ride", "curving", "mdo"} <= set(families())
     for c in all_cases:
         assert c.title and c.source and c.quantity and c.justification, c.id
         assert isinstance(c.expected, Near | Trend), c.id
@@ -71,6 +71,16 @@ def test_catalogue_holds_the_issue_cases():
         ("stability.eigenvalues_vs_other_route.", 2),
         ("stability.mass_matrix_vs_pinocchio.", 2),
         ("mdo.sellar.", 2),
+        ("curving.tangent_wheel_loads.", 4),
+        ("curving.balanced_speed.", 3),
+        ("curving.above_balance.lateral_force.", 2),
+        ("curving.above_balance.track_plane_force.", 2),
+        ("curving.steady_state_vs_quasi_static", 1),
+        ("curving.peak_vs_other_route", 1),
+        ("curving.steady_vs_other_route", 1),
+        ("curving.trend.", 3),
+        ("curving.nadal_limit.", 1),
+        ("curving.bump_stop_table.", 1),
     ):
         assert sum(i.startswith(prefix) for i in ids) == count, prefix
 
@@ -112,16 +122,17 @@ class LateralOnly(ReferenceBackend):
     capabilities = frozenset({Capability.LATERAL})
 
 
-def test_families_not_landed_are_noted_not_failed():
-    pending = [name for name in PLANNED if name not in families()]
-    if not pending:
-        pytest.skip("every planned family has landed")
-    result = run(backend=LateralOnly(), only=pending)
+def test_families_not_landed_are_noted_not_failed(monkeypatch):
+    """A family announced in PLANNED without a module yet (here a made-up "wear", as every
+    announced family has landed) is noted, with the capability the backend lacks."""
+    assert not PLANNED.keys() & families().keys()
+    monkeypatch.setitem(PLANNED, "wear", Capability.CURVING)
+    result = run(backend=LateralOnly(), only="wear")
     assert result.ok and result.rows == ()
-    assert len(result.notes) == len(pending)
-    for note, name in zip(result.notes, pending, strict=True):
-        assert note.startswith(f"{name}: no cases yet")
-        assert f"lacks capability {PLANNED[name].value!r}" in note
+    assert result.notes == (
+        "wear: no cases yet (the discipline is not in the catalogue); backend 'lateral_only' "
+        "also lacks capability 'curving'",
+    )
     assert "no cases yet" in result.summary()
 
 
