@@ -471,8 +471,12 @@ def simulate(
     finally:
         exu.config.printToConsole = printing
     wall = time.perf_counter() - t1
-    steps = np.concatenate([p[0] for p in pieces])
-    raw = [np.concatenate([p[1][j] for p in pieces]) for j in range(3)]
+    # the sensors store from the end of the first step on: the rest state at the start (zero
+    # coordinates, rates and accelerations: no input has acted yet) goes first, so that the
+    # approach on tangent track is at rest rather than the first step's state held constant
+    start = model.integration_segments()[0][0]
+    steps = np.concatenate([[start], *[p[0] for p in pieces]])
+    raw = [np.concatenate([np.zeros((1, N_DOF)), *[p[1][j] for p in pieces]]) for j in range(3)]
     keep = np.concatenate([[True], np.diff(steps) > 0])  # drop repeated samples
     steps, raw = steps[keep], [r[keep] for r in raw]
     t = np.arange(0.0, model.end_time + 1e-9, options.output_interval)

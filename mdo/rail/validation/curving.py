@@ -257,6 +257,24 @@ def simulate(backend: Backend, preset: str, case: dict, speed: float) -> Curving
     return _RUNS[key]
 
 
+def approach_lv(backend: Backend, preset: str, case: dict, speed: float) -> Measurement:
+    """L/V of the eight wheels at every sample before the leading wheelset reaches the
+    transition (the vehicle on tangent track, at rest relative to it), flattened."""
+    r = simulate(backend, preset, case, speed)
+    quiet = contact_model(
+        load_vehicle(preset), CurveCase(**case), speed, CurvingOptions()
+    ).quiet_until
+    before = r.time <= quiet + 1e-9
+    if before.sum() < 2:
+        raise CaseFailure(f"only {int(before.sum())} samples before the transition")
+    return Measurement(r.lv[before].ravel(), {"result": r})
+
+
+def cone_slope(backend: Any, preset: str, case: dict, speed: float) -> float:
+    """The tread normal's lateral slope of the linear geometry: the conicity lambda (-)."""
+    return load_vehicle(preset).wheel_rail.conicity
+
+
 def _indices(result: CurvingResult, values: str) -> np.ndarray:
     """Angles of attack (mrad, 4) then L/V (8): ``values`` = "peak" or "steady"."""
     aoa = getattr(result, f"{values}_angle_of_attack")
@@ -438,6 +456,23 @@ def _cases() -> tuple[Case, ...]:
         )
     )
     short = {"preset": PRESET, "case": SHORT, "speed": SHORT_SPEED}
+    out.append(
+        Case(
+            id="curving.tangent_approach_at_rest",
+            title="on the tangent before the transition the vehicle runs at rest: each wheel's "
+            "L/V is the cone slope (short case)",
+            source="linear wheel-rail geometry: a centred wheelset of conical wheels on "
+            "knife-edge rails, no creep, has Y/Q = lambda on each wheel",
+            quantity="L/V of the 8 wheels at every sample before the leading wheelset reaches "
+            "the transition (-)",
+            inputs=short,
+            expected=Near(cone_slope, rel=1e-9, route="conicity lambda"),
+            justification="nothing has acted yet: the state is exactly zero and Y/Q = lambda "
+            "to round-off; a route that reports a moved state there fails",
+            compute=approach_lv,
+            capability=CURVING,
+        )
+    )
     for values, rel, why in (
         (
             "peak",

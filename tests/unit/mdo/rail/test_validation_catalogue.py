@@ -78,6 +78,7 @@ def test_catalogue_holds_the_issue_cases():
         ("curving.steady_state_vs_quasi_static", 1),
         ("curving.peak_vs_other_route", 1),
         ("curving.steady_vs_other_route", 1),
+        ("curving.tangent_approach_at_rest", 1),
         ("curving.trend.", 3),
         ("curving.nadal_limit.", 1),
         ("curving.bump_stop_table.", 1),
