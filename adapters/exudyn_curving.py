@@ -8,25 +8,31 @@ Layout of the Exudyn system (see ENGINE_NOTES, "curving-type time integration"):
 - one ``ObjectGenericODE2`` over all nodes carrying the linear part M, K, C, which Exudyn's own
   linearization of the suspension (connector spring-dampers on ``RigidBodyRxyz`` bodies, exact
   for linear springs) and of the springs' static loads gives;
-- one ``ObjectGenericODE2`` per wheelset (its node only: symbolic vectors stay below the size
-  that corrupts the heap) whose symbolic ``forceUserFunction`` is the wheel-rail law
+- one ``ObjectGenericODE2`` per wheelset over its node and a massless helper node (seven
+  coordinates: symbolic vectors of eight or more corrupt the heap) whose symbolic
+  ``forceUserFunction`` is the wheel-rail law
   :func:`railmdo.vehiclemodels.wheelrail.wheelset_forces`, recorded once from the same code the
-  numpy route evaluates, plus the track inputs (frame motion, cant) of its coordinates;
+  numpy route evaluates, plus the track inputs (frame motion, cant) of its coordinates; the
+  helper's four coordinates are the tread normal loads and flange frictions, solved as
+  algebraic unknowns (their "force" is the residual of their definition) so that the
+  expression reads them as leaves;
 - per bogie one ``ObjectGenericODE2`` over the car body and that bogie for the bump stop and the
   prescribed inputs of those bodies.
 
-The prescribed inputs (cant, curvature, the frame's and the track offsets' forces) are functions
-of time alone and polynomials of degree <= 3 between the track's kinks (the ends of the
-transition at each body). They enter the compiled expressions as :class:`TimeInputs`: named
-coefficients of each piece, set when the integration enters it (a pre-step function that only
-looks the piece up), evaluated at the solver's own time. A symbolic expression has no shared
-subexpressions, so a cant or a load written out as track geometry would be re-evaluated at every
-use; as coefficients they cost a few operations.
+The prescribed inputs (cant, curvature, wheel loads, the frame's and the track offsets' forces)
+are functions of time alone and polynomials between the track's kinks (the ends of the
+transition at each body; cubics, and the loads and cos(theta) within 1e-10 of a quintic). They
+enter the compiled expressions as :class:`TimeInputs`: named coefficients of each piece, set
+when the integration enters it (a pre-step function that only looks the piece up), evaluated at
+the solver's own time. A symbolic expression has no shared subexpressions, so a cant or a load
+written out as track geometry would be re-evaluated at every use; as coefficients they cost a
+few operations.
 
-Integration: implicit generalized-alpha at a fixed step (the options' ``time_step``) with
-modified Newton. The spin coordinates' creep damping (about 1500 1/s at 25 m/s) caps an explicit
-solver near 2 ms steps; the implicit one steps over it at the accuracy the curving transients
-need.
+Integration: implicit generalized-alpha with modified Newton over
+:meth:`CurvingModel.integration_segments` (the options' ``time_step`` through the transition
+and its settling, ``settled_step`` in the settled curve). The spin coordinates' creep damping
+(about 1500 1/s at 25 m/s) caps an explicit solver near 2 ms steps; the implicit one steps
+over it at the accuracy the curving transients need.
 """
 
 from __future__ import annotations
@@ -64,7 +70,8 @@ SOLVER = exu.DynamicSolverType.GeneralizedAlpha
 NEWTON_FORCE_TOLERANCE = 1.0
 NEWTON_RELATIVE_TOLERANCE = 1e-10
 #: Generalized-alpha's spectral radius at infinity: damps the spin coordinates' unresolved
-#: stiff response, keeps the resolved modes (0.8 changes the peaks by <0.1 % against 0.9).
+#: stiff response, keeps the resolved modes (peaks against the reference on three cases: 0.5,
+#: 0.8, 0.9 and 1.0 agree within 0.05 % of each other).
 SPECTRAL_RADIUS = 0.8
 
 #: The wheelsets' prescribed inputs (:meth:`CurvingModel.track_inputs`).
