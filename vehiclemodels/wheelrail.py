@@ -188,11 +188,10 @@ def wheelset_forces(
         normal = ops.vector([(-s_k * p.conicity) - p.eps_over_a * y, 0.0, 0.0])
         wheel = n_t * ((mu * g) * (root * w1 + w0) + normal) + ops.vector([flange_lat, 0.0, 0.0])
         vector = wheel if vector is None else vector + wheel
-        # per-wheel values for the post-processing (not part of the compiled forces)
-        rho = c3 * root
-        fx = -mu * n_t * g * rho * cx * xi_x
-        fy = mu * n_t * g * (-cy * rho * xi_y - cs * phi)
-        rail_lat = fy - s_k * n_t * (p.conicity + s_k * p.eps_over_a * y) + flange_lat
+        # per-wheel values for the post-processing (not part of the compiled forces), read
+        # off the wheel's own force vector where it holds them: (rail lateral, yaw, -r0 fx)
+        rail_lat, fx = wheel[0], -wheel[2] / r0
+        fy = mu * n_t * g * (-cy * c3 * root * xi_y - cs * phi)
         f_t, xi_f = mu * n_f * friction, s_k * xi_y * cos_d
         for key, value in (
             ("tread_normal", n_t),
