@@ -75,6 +75,7 @@ class RunSpec:
     weights: tuple[float, float, float] | None = None  # nu1, nu2, nu3
     criterion: str | None = None  # for "utopia"
     parent: str | None = None  # for "polish": the run whose best design it starts from
+    seed: int | None = None  # the run's seed; None: the study's
 
 
 def _weight_text(w: float) -> str:
@@ -275,17 +276,34 @@ class RailStudy:
     def plan(self) -> list[RunSpec]:
         """The runs of this study, in the order they run."""
         c = self.config
-        if c.optimizer.name == "nsga2":
-            return [RunSpec("nsga2", "nsga2")]
-        if c.utility.method == "distance":
-            runs = [RunSpec(f"utopia-{k}", "utopia", criterion=k) for k in self.criteria]
-            return runs + [RunSpec("distance", "distance")]
+        seeds = c.run_seeds()
         runs = []
-        for ws in c.utility.weight_sets:
-            label = weights_label(ws)
-            runs.append(RunSpec(label, "weights", weights=tuple(ws)))
-            if c.optimizer.polish:
-                runs.append(RunSpec(f"{label}-sqp", "polish", weights=tuple(ws), parent=label))
+        for seed in seeds:  # seed by seed: a stopped study has its first seeds whole
+            # one seed keeps the plain labels (and the study's seed); repeats are tagged
+            tag = "" if c.seeds is None else f"-s{seed}"
+            spec_seed = None if c.seeds is None else seed
+            if c.optimizer.name == "nsga2":
+                runs.append(RunSpec(f"nsga2{tag}", "nsga2", seed=spec_seed))
+            elif c.utility.method == "distance":
+                runs += [
+                    RunSpec(f"utopia-{k}{tag}", "utopia", criterion=k, seed=spec_seed)
+                    for k in self.criteria
+                ]
+                runs.append(RunSpec(f"distance{tag}", "distance", seed=spec_seed))
+            else:
+                for ws in c.utility.weight_sets:
+                    label = weights_label(ws) + tag
+                    runs.append(RunSpec(label, "weights", weights=tuple(ws), seed=spec_seed))
+                    if c.optimizer.polish:
+                        runs.append(
+                            RunSpec(
+                                f"{label}-sqp",
+                                "polish",
+                                weights=tuple(ws),
+                                parent=label,
+                                seed=spec_seed,
+                            )
+                        )
         return runs
 
     def optimizer(self) -> Optimizer:
@@ -354,7 +372,7 @@ class RailStudy:
             workers=self.workers,
             store=self.folder / STORE,
             checkpoint=self.folder / "checkpoints" / f"{spec.label}.ckpt",
-            seed=self.config.seed,
+            seed=self.config.seed if spec.seed is None else spec.seed,
             model_version=f"railmdo {railmdo.__version__}",
             penalty=Penalty(),
             nominal=nominal,
@@ -481,8 +499,9 @@ class RailStudy:
             )
         else:  # distance to the utopia point of the single-criterion runs
             goals = {}
+            tag = spec.label.removeprefix("distance")  # "-s<seed>" of a repeated study
             for k in self.criteria:
-                r = self.results[f"utopia-{k}"]
+                r = self.results[f"utopia-{k}{tag}"]
                 goals[k] = float(r.best.outputs[k])
             utility = Distance(goals, p=self.config.utility.p, senses={c: SENSES[c] for c in goals})
         if spec.kind == "polish":

@@ -43,6 +43,8 @@ TABLE_I = ("k1x", "k1y", "k1z", "c1x", "c1y", "c1z", "k2y", "k2z", "c2y", "c2z")
 DISCIPLINE_NAMES = ("stability", "ride", "curving")
 DEFAULT_STUDY = "default"
 #: The study seed is stored with every evaluation as an SQLite INTEGER (signed 64 bits).
+#: At most this many seeds in ``seeds`` (each repeats the whole plan).
+MAX_SEEDS = 20
 MAX_SEED = 2**63 - 1
 #: Upper bounds that catch a typo (an extra digit) before it becomes a run of years; the
 #: budget line of ``railmdo check`` says what a study costs within them.
@@ -221,6 +223,13 @@ class StudyFile(_Section):
     name: str = Field(DEFAULT_STUDY, min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
     seed: int = Field(0, ge=0, le=MAX_SEED)
+    seeds: list[Annotated[int, Field(ge=0, le=MAX_SEED)]] | None = Field(
+        None,
+        min_length=1,
+        max_length=MAX_SEEDS,
+        description="repeat every run once per seed on one shared store (runs labelled "
+        "<label>-s<seed>); replaces seed",
+    )
     vehicle: str = Field("he_mcphee_2005", min_length=1, description="preset or TOML path")
     conicity: float | None = Field(None, description="the vehicle's wheel_rail.conicity range")
     disciplines: list[Literal["stability", "ride", "curving"]] = Field(
@@ -241,8 +250,17 @@ class StudyFile(_Section):
             raise ValueError("a discipline is named twice")
         return v
 
+    @field_validator("seeds")
+    @classmethod
+    def _distinct_seeds(cls, v):
+        if v is not None and len(set(v)) != len(v):
+            raise ValueError(f"a seed is given twice in {v}")
+        return v
+
     @model_validator(mode="after")
     def _consistent(self):
+        if self.seeds is not None and "seed" in self.model_fields_set:
+            raise ValueError("seed and seeds: give one (seeds = [0, 1, 2] runs each seed)")
         for i, ws in enumerate(self.utility.weight_sets):
             if not any(w > 0 for w, c in zip(ws, CRITERIA, strict=True) if c in self.disciplines):
                 raise ValueError(
@@ -257,6 +275,10 @@ class StudyFile(_Section):
         return self
 
     # -- what the study uses -----------------------------------------------------------------
+    def run_seeds(self) -> list[int]:
+        """The seeds every run is repeated with (``seeds``, else ``[seed]``)."""
+        return list(self.seeds) if self.seeds is not None else [self.seed]
+
     def criteria(self) -> list[str]:
         """The criteria present, in eq. 17's order (C_p, A_R, V_c)."""
         return [c for d, c in CRITERIA.items() if d in self.disciplines]

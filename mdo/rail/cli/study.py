@@ -32,6 +32,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     _execution_options(p)
     p.add_argument(
+        "--seeds",
+        default=None,
+        metavar="S1,S2,...",
+        help="repeat every run once per seed on one shared store, e.g. 0,1,2 (runs labelled "
+        "<label>-s<seed>; the report's Convergence section compares them; default: the study "
+        "file's seed or seeds)",
+    )
+    p.add_argument(
         "--out",
         type=Path,
         default=None,
@@ -188,12 +196,36 @@ def _execute(study, folder: Path, resume_run: bool) -> int:
     return 0
 
 
+def _with_seeds(config, text: str, seeds: str):
+    """The study with ``--seeds`` in place of its seed(s); the text a run folder keeps."""
+    from railmdo.mdo.rail.rail_study import _to_toml
+    from railmdo.mdo.rail.studyfile import StudyFileError, parse_study
+
+    try:
+        values = [int(s) for s in seeds.split(",")]
+    except ValueError:
+        raise CliError(
+            f"--seeds: give integers >= 0 separated by commas, e.g. 0,1,2 (got {seeds!r})"
+        ) from None
+    data = config.model_dump(exclude_none=True)
+    data.pop("seed", None)
+    data["seeds"] = values
+    try:
+        config = parse_study(data, "--seeds")
+    except StudyFileError as exc:
+        raise CliError(str(exc)) from None
+    head = f"# {config.name}, run with --seeds {seeds}\n"
+    return config, head + _to_toml(config.model_dump(exclude_none=True))
+
+
 def run(args: argparse.Namespace) -> int:
     from railmdo.mdo.rail.rail_study import RailStudy
     from railmdo.mdo.rail.studyfile import load_study
 
     _check_workers(args.workers)
     config, text = _default_study() if args.study is None else load_study(args.study)
+    if args.seeds is not None:
+        config, text = _with_seeds(config, text, args.seeds)
     folder = args.out if args.out is not None else _default_folder(config.name)
     study = RailStudy(
         config,

@@ -39,3 +39,39 @@ def test_distance_method_aims_at_the_utopia_of_the_single_criterion_run(tmp_path
     assert dist.best_utility == 0.0
     assert dist.best.outputs["critical_speed"] == utopia
     assert dist.computed == 0  # the same seed asks for the same designs: all in the store
+
+
+def test_seeds_repeat_every_run_on_one_store(tmp_path):
+    s = RailStudy.from_arguments(
+        tmp_path,
+        workers=1,
+        seeds=[3, 4],
+        disciplines=["stability"],
+        design={"variables": ["k1y", "c2y"]},
+        utility={"weight_sets": [[1, 1, 1]]},
+        optimizer={**SMALL, "polish_iterations": 1},
+    )
+    r = s.run()
+    assert list(r) == ["w1-1-1-s3", "w1-1-1-s3-sqp", "w1-1-1-s4", "w1-1-1-s4-sqp"]
+    assert [r[k].seed for k in r] == [3, 3, 4, 4]
+    first, second = r["w1-1-1-s3"], r["w1-1-1-s4"]
+    # another seed draws another population: the GA asks for other designs
+    assert [e.design for e in first.evaluations] != [e.design for e in second.evaluations]
+    assert second.nominal == first.nominal  # the nominal design is read back, not recomputed
+    assert r["w1-1-1-s4-sqp"].evaluations[0].design == second.best.design
+
+
+def test_distance_method_with_seeds_aims_at_each_seeds_own_utopia(tmp_path):
+    s = RailStudy.from_arguments(
+        tmp_path,
+        workers=1,
+        seeds=[0, 1],
+        disciplines=["stability"],
+        design={"variables": ["k1y", "c2y"]},
+        utility={"method": "distance"},
+        optimizer={**SMALL, "polish": False},
+    )
+    r = s.run()
+    for seed in (0, 1):
+        utopia = r[f"utopia-critical_speed-s{seed}"].best.outputs["critical_speed"]
+        assert r[f"distance-s{seed}"].utility.goals == {"critical_speed": utopia}
