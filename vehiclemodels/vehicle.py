@@ -268,6 +268,13 @@ class WheelRail:
     as None it is that of the linear geometry's cone, atan(conicity) (the method's geometry; on
     real profiles the tread contact angle is near the rail inclination, e.g. 1/40, while the
     equivalent conicity comes from the profiles' curvatures).
+
+    ``wheel_profile`` and ``rail_profile`` name real profiles (``"S1002"``, ``"60E1"`` or a CSV
+    file of the convention of :mod:`railmdo.vehiclemodels.contact_geometry`, relative to the
+    vehicle file); with ``rail_inclination`` (a ratio, 1/40 = 0.025), ``flange_back`` and the
+    track gauge ``meta.gauge`` they give ``conicity`` (EN 15302 at ``conicity_amplitude``),
+    ``contact_angle_parameter`` and ``tread_contact_angle`` from the contact table
+    (:mod:`railmdo.vehiclemodels.profile_parameters`); those three are then computed, not given.
     """
 
     conicity: float = _param("", 0.0, 1.0, default=0.15, doc="equivalent conicity lambda")
@@ -299,6 +306,17 @@ class WheelRail:
         default=None,
         doc="tread contact angle at the centred position (None: the cone's atan(conicity))",
     )
+    wheel_profile: str | None = None
+    rail_profile: str | None = None
+    rail_inclination: float = _param(
+        "", 0.0, 0.1, strict=False, default=0.025, doc="rail inclination (ratio, 1/40 = 0.025)"
+    )
+    flange_back: float = _param(
+        "m", 1.2, 1.5, default=1.360, doc="distance of the wheels' inner faces"
+    )
+    conicity_amplitude: float = _param(
+        "m", 0.0, 0.01, default=0.003, doc="lateral amplitude of the profiles' EN 15302 conicity"
+    )
 
     def validate(self, section: str) -> None:
         _check_fields(self, section)
@@ -314,6 +332,22 @@ class WheelRail:
         given = [getattr(self, n) is not None for n in ("f11", "f22", "f23")]
         if any(given) and not all(given):
             raise VehicleError(f"{section}: give all of f11, f22, f23 explicitly, or none")
+        profiles = {"wheel_profile": self.wheel_profile, "rail_profile": self.rail_profile}
+        for name, value in profiles.items():
+            if value is not None and not (isinstance(value, str) and value.strip()):
+                raise VehicleError(
+                    f"{section}.{name}: must be a profile name or a CSV path (got {value!r})"
+                )
+        if (self.wheel_profile is None) != (self.rail_profile is None):
+            raise VehicleError(
+                f"{section}: give wheel_profile and rail_profile together (got wheel_profile "
+                f"{self.wheel_profile!r}, rail_profile {self.rail_profile!r})"
+            )
+
+    @property
+    def has_profiles(self) -> bool:
+        """Whether the linear geometry comes from named profiles."""
+        return self.wheel_profile is not None
 
 
 @dataclass(frozen=True)
@@ -377,7 +411,7 @@ class Vehicle:
 
         ``vehicle.replace(**{"primary.ky": 4e6, "wheel_rail.conicity": 0.2})``
         """
-        return vehicle_from_dict(_merge(vehicle_to_dict(self), _nest(changes)))
+        return vehicle_from_dict(_merge_vehicle(vehicle_to_dict(self), _nest(changes)))
 
 
 SECTIONS = (
@@ -422,6 +456,20 @@ def _merge(base: dict[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
             out[key] = _merge(dict(out[key]), value)
         else:
             out[key] = value
+    return out
+
+
+def _merge_vehicle(base: dict[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
+    """:func:`_merge` for vehicles: with profiles named, the fields they give are computed
+    again unless ``override`` itself sets them (then they must match)."""
+    from railmdo.vehiclemodels.profile_parameters import DERIVED
+
+    out = _merge(base, override)
+    wr = out.get("wheel_rail")
+    if isinstance(wr, Mapping) and wr.get("wheel_profile") is not None:
+        own = override.get("wheel_rail")
+        own = own if isinstance(own, Mapping) else {}
+        out["wheel_rail"] = {k: v for k, v in wr.items() if k not in DERIVED or k in own}
     return out
 
 
@@ -526,7 +574,35 @@ def vehicle_from_dict(data: Mapping[str, Any]) -> Vehicle:
         raise VehicleError(f"meta.name: must be a string (got {name!r})")
     if not _is_number(gauge) or not 0.5 < _to_float("meta.gauge", gauge, "> 0.5 and < 2 m") < 2.0:
         raise VehicleError(f"meta.gauge: must be > 0.5 and < 2 m (got {gauge!r})")
+    if parts["wheel_rail"].has_profiles:
+        parts["wheel_rail"].validate("wheel_rail")  # both profiles named, before they are read
+        parts["wheel_rail"] = _with_profile_parameters(
+            parts["wheel_rail"], parts["wheelset"], float(gauge), data.get("wheel_rail", {})
+        )
     return Vehicle(name=str(name), gauge=float(gauge), **parts)
+
+
+def _with_profile_parameters(wr: WheelRail, wheelset: Wheelset, gauge: float, given: Any):
+    """``wr`` with the fields its profiles give; a different value given for one is refused."""
+    from railmdo.vehiclemodels.contact_geometry import ContactGeometryError
+    from railmdo.vehiclemodels.profile_parameters import mismatches, profile_parameters
+
+    try:
+        derived = profile_parameters(wr, wheelset, gauge)
+    except ContactGeometryError as exc:
+        raise VehicleError(
+            f"wheel_rail (profiles {wr.wheel_profile}/{wr.rail_profile}): {exc}"
+        ) from None
+    bad = mismatches(dict(given) if isinstance(given, Mapping) else {}, derived)
+    if bad:
+        raise VehicleError(
+            f"wheel_rail.{bad[0]}: with wheel_profile and rail_profile named, conicity, "
+            "contact_angle_parameter and tread_contact_angle come from the profiles; remove "
+            "the value or the profiles"
+        )
+    out = dataclasses.replace(wr, **derived)
+    out.validate("wheel_rail")
+    return out
 
 
 def vehicle_to_dict(vehicle: Vehicle) -> dict[str, Any]:
@@ -558,7 +634,7 @@ def _resolve(data: dict[str, Any], origin: str, depth: int = 0) -> dict[str, Any
         raise VehicleError(f"{origin}: base chain deeper than 4 (a cycle?)")
     if base not in PRESETS:
         raise VehicleError(f"base: unknown preset {base!r}; allowed: {', '.join(PRESETS)}")
-    return _merge(_resolve(_preset_dict(base), base, depth + 1), data)
+    return _merge_vehicle(_resolve(_preset_dict(base), base, depth + 1), data)
 
 
 def _preset_dict(name: str) -> dict[str, Any]:
@@ -595,4 +671,20 @@ def load_vehicle(source: str | Path) -> Vehicle:
             f"({what})"
         )
     text = read_utf8(path, VehicleError, "a vehicle file is TOML, which must be UTF-8")
-    return vehicle_from_dict(_resolve(_read_toml(text, str(path)), str(path)))
+    data = _resolve(_read_toml(text, str(path)), str(path))
+    return vehicle_from_dict(_profiles_relative_to(data, path.parent))
+
+
+def _profiles_relative_to(data: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """A vehicle file's profile CSV paths taken relative to the file's folder."""
+    from railmdo.vehiclemodels.contact_geometry import RAIL_PROFILES, WHEEL_PROFILES
+
+    wr = data.get("wheel_rail")
+    if not isinstance(wr, Mapping):
+        return data
+    wr = dict(wr)
+    for key, names in (("wheel_profile", WHEEL_PROFILES), ("rail_profile", RAIL_PROFILES)):
+        value = wr.get(key)
+        if isinstance(value, str) and value not in names and not Path(value).is_absolute():
+            wr[key] = str((folder / value).resolve())
+    return {**data, "wheel_rail": wr}
