@@ -239,18 +239,24 @@ class RailStudy:
             vehicle=self.vehicle,
             variables=self.design_space.names,
             bound_fraction=c.design.bound_fraction,
-            backend=c.execution.backend,
         )
         out = []
         if "stability" in c.disciplines:
-            out.append(StabilityDiscipline(**common, options=c.stability.options()))
+            out.append(
+                StabilityDiscipline(
+                    **common, backend=c.backend_for("stability"), options=c.stability.options()
+                )
+            )
         if "ride" in c.disciplines:
-            out.append(RideDiscipline(**common, options=c.ride.options))
+            out.append(
+                RideDiscipline(**common, backend=c.backend_for("ride"), options=c.ride.options)
+            )
         if "curving" in c.disciplines:
             cv = c.curving
             out.append(
                 CurvingDiscipline(
                     **common,
+                    backend=c.backend_for("curving"),
                     case=cv.case,
                     speed=cv.speed,
                     options=cv.options,
@@ -575,7 +581,9 @@ class RailStudy:
             "machine": platform.machine(),
             "cpu_count": __import__("os").cpu_count(),
             "seed": self.config.seed,
+            "seeds": self.config.run_seeds(),
             "backend": self.config.execution.backend,
+            "backends": {d: self.config.backend_for(d) for d in self.config.disciplines},
             "workers": self.workers,
             "scheduler": self.scheduler,
             "disciplines": list(self.config.disciplines),

@@ -196,6 +196,13 @@ class ExecutionSection(_Section):
     workers: int = Field(2, ge=1, le=MAX_WORKERS, description="local worker processes")
     scheduler: str | None = Field(None, description='Dask "tcp://HOST:PORT" or "local:N"')
     backend: str = Field("exudyn", min_length=1, description="multibody backend by name")
+    backends: dict[Literal["stability", "ride", "curving"], Annotated[str, Field(min_length=1)]] = (
+        Field(
+            default_factory=dict,
+            description="a backend per discipline, e.g. {stability = \"mine\"}; the others use "
+            "backend",
+        )
+    )
     timeout: float = Field(
         DEFAULT_TIMEOUT,
         gt=0.0,
@@ -340,18 +347,24 @@ class StudyFile(_Section):
         except ValueError as exc:
             raise StudyFileError(str(exc)) from None
 
+    def backend_for(self, discipline: str) -> str:
+        """The backend a discipline runs on (``execution.backends``, else ``backend``)."""
+        return self.execution.backends.get(discipline, self.execution.backend)
+
     def _check_backend(self) -> None:
-        """The backend exists and offers every capability the disciplines need."""
+        """Each discipline's backend exists and offers the capability the discipline needs."""
         from railmdo.adapters import BackendError, require_capabilities
         from railmdo.vehiclemodels.port import CapabilityError
 
-        try:
-            require_capabilities(self.execution.backend, self.disciplines)
-        except BackendError as exc:
-            reason = str(exc).removeprefix("backend: ")
-            raise StudyFileError(f"execution.backend: {reason}") from None
-        except CapabilityError as exc:
-            raise StudyFileError(f"execution.backend: {exc}") from None
+        for d in self.disciplines:
+            key = f"execution.backends.{d}" if d in self.execution.backends else "execution.backend"
+            try:
+                require_capabilities(self.backend_for(d), [d])
+            except BackendError as exc:
+                reason = str(exc).removeprefix("backend: ")
+                raise StudyFileError(f"{key}: {reason}") from None
+            except CapabilityError as exc:
+                raise StudyFileError(f"{key}: {exc}") from None
 
     def _check_ride(self) -> None:
         import numpy as np

@@ -1,6 +1,10 @@
 """RailStudy in process (1 worker, tiny budgets): SQP polish and the distance method."""
 
+import json
+
+import pytest
 from railmdo.mdo.rail.rail_study import RailStudy
+from railmdo.mdo.rail.studyfile import StudyFileError
 
 SMALL = {"generations": 2, "population": 6, "islands": 1}
 
@@ -75,3 +79,33 @@ def test_distance_method_with_seeds_aims_at_each_seeds_own_utopia(tmp_path):
     for seed in (0, 1):
         utopia = r[f"utopia-critical_speed-s{seed}"].best.outputs["critical_speed"]
         assert r[f"distance-s{seed}"].utility.goals == {"critical_speed": utopia}
+
+
+def test_each_discipline_runs_on_its_own_backend(tmp_path):
+    s = RailStudy.from_arguments(
+        tmp_path,
+        workers=1,
+        disciplines=["stability", "ride"],
+        design={"variables": ["k1y"]},
+        utility={"weight_sets": [[1, 1, 1]]},
+        optimizer={**SMALL, "generations": 1, "polish": False},
+        execution={"backend": "exudyn", "backends": {"stability": "reference"}},
+    )
+    assert [(d.name, d.backend) for d in s.disciplines()] == [
+        ("stability", "reference"),
+        ("ride", "exudyn"),
+    ]
+    r = s.run()["w1-1-1"]
+    assert r.best.ok
+    env = s.write_environment()
+    assert json.loads(env.read_text())["backends"] == {"stability": "reference", "ride": "exudyn"}
+
+
+def test_an_unknown_backend_of_one_discipline_is_named():
+    with pytest.raises(StudyFileError, match=r"^execution\.backends\.ride: unknown name"):
+        RailStudy.from_arguments(
+            disciplines=["stability", "ride"],
+            execution={"backends": {"ride": "no-such-engine"}},
+        )
+    with pytest.raises(StudyFileError, match=r"execution\.backends\.lateral"):
+        RailStudy.from_arguments(execution={"backends": {"lateral": "exudyn"}})
