@@ -186,10 +186,10 @@ def get_backend(name: str) -> Backend:
     :class:`~railmdo.adapters.checked.BackendFailure` naming the backend, the method and the
     vehicle); :func:`load_backend` gives the bare object.
     """
-    from railmdo.adapters.checked import checked
+    from railmdo.adapters.checked import checked, validity_problems
 
     backend, entry = load_backend(name)
-    problems = missing_methods(backend)
+    problems = missing_methods(backend) + validity_problems(backend)
     if problems:
         raise InvalidBackendError(
             f"backend {name!r} ({entry.describe()}) is not a valid backend: " + "; ".join(problems)
@@ -236,6 +236,7 @@ class BackendInfo:
     capabilities: tuple[str, ...] | None = None  # None when it could not be loaded
     error: str | None = None
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    validity: dict = field(default_factory=dict)  # name -> (low, high) the backend declares
 
 
 def describe_backends() -> tuple[list[BackendInfo], list[str]]:
@@ -248,7 +249,9 @@ def describe_backends() -> tuple[list[BackendInfo], list[str]]:
         except BackendError as exc:
             infos.append(BackendInfo(entry, error=str(exc)))
             continue
-        problems = missing_methods(backend)
+        from railmdo.adapters.checked import validity_problems
+
+        problems = missing_methods(backend) + validity_problems(backend)
         caps = getattr(backend, "capabilities", None)
         values = (
             tuple(sorted(getattr(c, "value", str(c)) for c in caps))
@@ -261,6 +264,7 @@ def describe_backends() -> tuple[list[BackendInfo], list[str]]:
                 capabilities=values,
                 error="; ".join(problems) or None,
                 warnings=tuple(name_warnings(name, backend)),
+                validity=dict(getattr(backend, "validity", None) or {}),
             )
         )
     return infos, registry_warnings()

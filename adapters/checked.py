@@ -15,7 +15,12 @@ replaced by a subclass of its own class of the same name and module (``type()``,
   :class:`BackendFailure`: ``backend 'acme' returned NaN in K0 (4 entries, first
   K0[wheelset1.y, wheelset1.y]) for vehicle 'he_mcphee_2005' (lateral_matrices)``.
 
-A study records either as the design's failure with that reason and goes on; the command line
+A backend may declare where it is valid, ``validity = {"wheel_rail.conicity": (0.05, 0.4),
+"speed": (None, 60.0)}`` (a vehicle field by its dotted name, or the curving ``speed`` in m/s;
+``None`` leaves a side open, bounds inclusive): a call outside is refused before the backend
+runs, with an :class:`OutsideValidityError` naming the backend, the field and the range.
+
+A study records each of these as the design's failure with that reason and goes on; the command line
 prints it as one line (exit status 2). :func:`unwrap` gives a copy with the backend's own
 class (the conformance suite judges what the backend answers, not the check).
 """
@@ -23,6 +28,7 @@ class (the conformance suite judges what the backend answers, not the check).
 from __future__ import annotations
 
 import copy
+import dataclasses
 import functools
 import pickle
 from typing import Any
@@ -42,6 +48,63 @@ from railmdo.vehiclemodels.port import (
 class BackendFailure(BackendError, RuntimeError):
     """A backend's method raised, or answered something unusable (wrong type or shape, NaN or
     infinite entries), at run time: the message names the backend, the method, the vehicle."""
+
+
+class OutsideValidityError(BackendError, ValueError):
+    """A call outside the ranges the backend declares itself valid for (``validity``)."""
+
+
+def validity_problems(backend: Any) -> list[str]:
+    """What is malformed in a backend's ``validity`` declaration (empty if none is declared)."""
+    from railmdo.vehiclemodels.vehicle import _SECTION_TYPES, SECTIONS
+
+    declared = getattr(backend, "validity", None)
+    if declared is None:
+        return []
+    if not isinstance(declared, dict):
+        return [f"validity must be a dict of name -> (low, high), got {type(declared).__name__}"]
+    known = {"speed"} | {
+        f"{s}.{f.name}" for s in SECTIONS for f in dataclasses.fields(_SECTION_TYPES[s])
+    }
+    out = []
+    for key, bounds in declared.items():
+        if key not in known:
+            out.append(f"validity[{key!r}]: not a vehicle field (section.field) or 'speed'")
+            continue
+        ok = isinstance(bounds, tuple) and len(bounds) == 2
+        ok = ok and all(b is None or (isinstance(b, (int, float)) and b == b) for b in bounds)
+        if not ok or (None not in bounds and bounds[0] > bounds[1]) or bounds == (None, None):
+            out.append(f"validity[{key!r}]: must be (low, high) with low <= high, got {bounds!r}")
+    return out
+
+
+def range_text(low: float | None, high: float | None) -> str:
+    if low is None:
+        return f"<= {high:g}"
+    if high is None:
+        return f">= {low:g}"
+    return f"from {low:g} to {high:g}"
+
+
+def validity_problem(backend: Any, method: str, args: tuple, kwargs: dict) -> str | None:
+    """The first declared range a call of ``method`` leaves (``"wheel_rail.conicity from 0.05
+    to 0.4 (got 0.45)"``), or None."""
+    declared = getattr(backend, "validity", None) or {}
+    vehicle = args[0] if args else kwargs.get("vehicle")
+    for key, (low, high) in declared.items():
+        if key == "speed":
+            if method != "simulate_curving":
+                continue
+            value = args[2] if len(args) > 2 else kwargs.get("speed")
+        else:
+            section, name = key.split(".", 1)
+            value = getattr(getattr(vehicle, section, None), name, None)
+        if not isinstance(value, (int, float)):
+            continue
+        if (low is not None and value < low) or (high is not None and value > high):
+            unit = " m/s" if key == "speed" else ""
+            return f"{key} {range_text(low, high)}{unit} (got {value:g})"
+    return None
 
 
 #: Per method: the result type and, per array field, its shape (``None``: any length).
@@ -123,6 +186,12 @@ def _checking(method: str, function):
     @functools.wraps(function)
     def call(self, *args, **kwargs):
         name = getattr(self, "name", "?")
+        outside = validity_problem(self, method, args, kwargs)
+        if outside is not None:
+            raise OutsideValidityError(
+                f"backend {name!r} is valid for {outside}: refused for "
+                f"{_where(method, args, kwargs)} ({method})"
+            )
         try:
             result = function(self, *args, **kwargs)
         except Exception as exc:
@@ -208,4 +277,13 @@ def unwrap(backend: Any) -> Any:
         backend.__class__ = checked_class
 
 
-__all__ = ["BackendFailure", "checked", "is_checked", "result_problem", "unwrap"]
+__all__ = [
+    "BackendFailure",
+    "OutsideValidityError",
+    "checked",
+    "is_checked",
+    "result_problem",
+    "unwrap",
+    "validity_problem",
+    "validity_problems",
+]

@@ -28,6 +28,7 @@ def run(args: argparse.Namespace) -> int:
                 "capabilities": None if i.capabilities is None else list(i.capabilities),
                 "error": i.error,
                 "warnings": list(i.warnings),
+                "validity": {k: list(v) for k, v in i.validity.items()},
             }
             for i in infos
         ]
@@ -42,7 +43,11 @@ def run(args: argparse.Namespace) -> int:
     for row in table:
         cells = [cell.ljust(w) for cell, w in zip(row[:3], widths, strict=True)]
         print("  ".join([*cells, row[3]]))
+    from railmdo.adapters.checked import range_text
+
     for i in infos:
+        for key, (low, high) in i.validity.items():
+            print(f"{i.entry.name}: valid for {key} {range_text(low, high)}")
         if i.error:
             print(f"error: backend {i.entry.name!r}: {i.error}")
         for w in i.warnings:

@@ -115,6 +115,14 @@ PLAIN = """
             if vehicle.wheel_rail.conicity > 0.2:
                 raise ValueError("conicity above 0.2 not supported")
             return dataclasses.replace(super().lateral_matrices(vehicle), backend=self.name)
+
+    class Narrow(Plain):
+        name = "narrow"
+        validity = {"wheel_rail.conicity": (0.05, 0.2), "speed": (None, 20.0)}
+
+    class BadValidity(Plain):
+        name = "bad_validity"
+        validity = {"wheel_rail.conicty": (0.05, 0.2), "speed": (30.0, 20.0)}
 """
 
 
@@ -134,6 +142,8 @@ def third_party(tmp_path, monkeypatch):
             "massonly": "acme_rail:MassOnly",
             "nan_kx": "acme_rail:NanBelowKx",
             "raises_conicity": "acme_rail:RaisesConicity",
+            "narrow": "acme_rail:Narrow",
+            "bad_validity": "acme_rail:BadValidity",
         },
         {"acme_rail": PLAIN},
     )
@@ -362,3 +372,44 @@ def test_checked_backend_refuses_a_wrong_type_and_shape():
         checked(Dict()).lateral_matrices(v)
     with pytest.raises(BackendFailure, match=r"C_gyro of shape \(16, 17\) \(want 17 x 17\)"):
         checked(Short()).lateral_matrices(v)
+
+
+def test_a_call_outside_the_declared_validity_is_refused_and_recorded(third_party):
+    from railmdo.adapters.checked import OutsideValidityError
+    from railmdo.mdo.discipline import AnalysisError
+    from railmdo.mdo.rail.disciplines import StabilityDiscipline
+    from railmdo.vehiclemodels.vehicle import load_vehicle
+
+    backend = get_backend("narrow")
+    vehicle = load_vehicle("he_mcphee_2005")  # conicity 0.15: inside
+    assert backend.lateral_matrices(vehicle).backend == "narrow"
+    worn = vehicle.replace(**{"wheel_rail.conicity": 0.3})
+    with pytest.raises(OutsideValidityError) as info:
+        backend.lateral_matrices(worn)
+    assert str(info.value) == (
+        "backend 'narrow' is valid for wheel_rail.conicity from 0.05 to 0.2 (got 0.3): refused "
+        f"for vehicle {worn.name!r} (lateral_matrices)"
+    )
+    # in a study: the design's failure, with that reason (the study goes on)
+    with pytest.raises(AnalysisError, match="is valid for wheel_rail.conicity from 0.05 to 0.2"):
+        StabilityDiscipline(worn, (), backend="narrow").evaluate({})
+
+
+def test_a_malformed_validity_declaration_is_named(third_party):
+    with pytest.raises(InvalidBackendError) as info:
+        get_backend("bad_validity")
+    text = str(info.value)
+    assert "validity['wheel_rail.conicty']: not a vehicle field" in text
+    assert "validity['speed']: must be (low, high) with low <= high, got (30.0, 20.0)" in text
+
+
+def test_a_lateral_only_backend_runs_stability_beside_exudyn(third_party):
+    from railmdo.mdo.rail.studyfile import StudyFileError, read_study_text
+
+    text = (
+        'disciplines = ["stability", "curving"]\n[utility]\nweight_sets = [[1, 0, 1]]\n'
+        '[execution]\nbackend = "exudyn"\nbackends = {{ stability = "{0}" }}\n'
+    )
+    read_study_text(text.format("plain")).check_models()  # curving on exudyn: complete
+    with pytest.raises(StudyFileError, match=r"^execution\.backends\.stability: .*'massonly'"):
+        read_study_text(text.format("massonly")).check_models()
