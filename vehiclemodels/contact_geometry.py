@@ -1,27 +1,7 @@
 """Wheel and rail profiles, the rigid contact geometry of a wheelset on track, EN 15302 conicity.
 
-Profiles
---------
-A :class:`Profile` is a cross-section ``vertical(lateral)`` in millimetres, both wheel and rail
-in one convention: **lateral positive toward the field side** (away from the track centre),
-**vertical positive downward**.
-
-- wheel: lateral ``S`` from the tread datum (the measuring circle, 70 mm from the flange back),
-  so the flange is at negative ``S`` and the flange back at -70 mm; vertical ``F`` is the radius
-  increase over the nominal rolling radius (the flange tip of S1002 is at F = +28 mm);
-- rail: lateral from the head centre line, vertical the depth below the top of the rail, the
-  rail upright (the inclination is applied by :func:`contact_geometry`).
-
-``"S1002"`` is the wheel from its published piecewise definition (sections A-H, the standard's
-coefficients, :func:`s1002`); ``"60E1"`` (alias ``"UIC60"``) the rail from a point table in
-package data (``data/profile_60E1.csv``: the Manchester contact benchmark's UIC60 table from
-eve70a/CONTACT, Apache-2.0, turned upright; source and licence in its header). Any other profile
-is a CSV file of ``lateral, vertical`` rows in mm in the convention above (``#`` comment lines
-and one header line allowed), read by :func:`read_profile_csv`, which refuses, naming the row,
-files with too few points, non-numeric rows, a lateral coordinate that does not increase,
-values that look like metres, a mirrored wheel and spikes. A measured profile is smoothed by a
-cubic smoothing spline whose residual is allowed ``smoothing`` mm RMS (default 0.01 mm, a
-profilometer's noise); the package profiles are interpolated (``smoothing = 0``).
+The profiles live in :mod:`railmdo.vehiclemodels.profiles`, the conicity in
+:mod:`railmdo.vehiclemodels.conicity`; both are re-exported here.
 
 Contact geometry
 ----------------
@@ -38,20 +18,6 @@ normal leans toward the track centre: flange contact is about 70 deg on S1002), 
 positions on wheel and rail, the profiles' curvatures there and the second gap on each wheel:
 where it is below ``two_point_gap`` (default 0.05 mm, the order of the Hertzian approach at a
 nominal wheel load) the wheel is in two-point contact (tread and flange).
-
-Equivalent conicity
--------------------
-:func:`equivalent_conicity` follows EN 15302 Annex B (integration of the nonlinear equation of
-the wheelset's kinematic motion, the former UIC 519 method): with ``S(y) = int delta_r dy``,
-the kinematic oscillation of amplitude ``yhat`` (half its peak-to-peak, about the centre where
-``delta_r = 0``) runs between ``y1 < y2`` with ``S(y1) = S(y2)`` and ``y2 - y1 = 2 yhat``; its
-wavelength is ``L = 2 int dy / psi`` with ``psi^2 = 2 (S(y1) - S(y)) / (e r0)``, and Klingel's
-formula for a cone, ``L = 2 pi sqrt(e r0 / (2 tan gamma_e))``, gives ``tan gamma_e``. The
-product ``e r0`` cancels, so it is not an input. ``delta_r`` is interpolated linearly (``S``
-then exact, piecewise quadratic) and the integral is taken with ``y = c - yhat cos(theta)``,
-which removes the endpoint singularity, by Gauss-Legendre quadrature. ``method="regression"``
-is the informative Annex C alternative: a least-squares line through ``delta_r`` on
-``|y| <= yhat``, ``tan gamma_e = slope / 2``.
 """
 
 from __future__ import annotations
@@ -59,425 +25,35 @@ from __future__ import annotations
 import csv
 import json
 import math
-import re
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cached_property
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from railmdo.vehiclemodels.conicity import (
+    ANNEX_E_CASES,
+    annex_d_profile,
+    annex_e_conicity,
+    annex_e_delta_r,
+    annex_f_tolerance,
+    equivalent_conicity,
+)
+from railmdo.vehiclemodels.profiles import (
+    GAUGE_POINT_DEPTH,
+    RAIL_PROFILES,
+    S1002_BOUNDS,
+    TREAD_DATUM,
+    WHEEL_PROFILES,
+    ContactGeometryError,
+    Profile,
+    load_profile,
+    read_profile_csv,
+    s1002,
+    s1002_profile,
+)
 from railmdo.vehiclemodels.track import check_declared
 from railmdo.vehiclemodels.vehicle import _param
-
-#: Depth of the gauge point below the top of the rail, mm (EN 13848-1, 14 mm).
-GAUGE_POINT_DEPTH = 14.0
-#: Distance of the tread datum from the wheel's inner face (flange back), mm.
-TREAD_DATUM = 70.0
-WHEEL_PROFILES = ("S1002",)
-RAIL_PROFILES = ("60E1", "UIC60")
-MIN_POINTS = 20
-#: A point farther than this from the chord of its two neighbours is a spike, mm.
-SPIKE_TOLERANCE = 0.5
-
-
-class ContactGeometryError(ValueError):
-    """A profile, file or contact-geometry input that cannot be used (names field and range)."""
-
-
-# ---------------------------------------------------------------------------------------------
-# S1002: the standard's piecewise definition (EN 13715 / UIC 510-2), S and F in mm.
-# ---------------------------------------------------------------------------------------------
-#: Section bounds from the flange back (-70) to the field side (+60), mm: H G F E D C B A.
-S1002_BOUNDS = (
-    -70.0,
-    -62.764705882,
-    -49.662510381,
-    -39.764473993,
-    -38.426669071,
-    -35.0,
-    -26.0,
-    32.15796,
-    60.0,
-)
-_A = (1.364323640, 0.066666667)
-_B = (
-    0.0,
-    -3.358537058e-02,
-    1.565681624e-03,
-    -2.810427944e-05,
-    5.844240864e-08,
-    -1.562379023e-08,
-    5.309217349e-15,
-    -5.957839843e-12,
-    2.646656573e-13,
-)
-_C = (
-    -4.320221063e03,
-    -1.038384026e03,
-    -1.065501873e02,
-    -6.051367875,
-    -2.054332446e-01,
-    -4.169739389e-03,
-    -4.687195829e-05,
-    -2.252755540e-07,
-)
-_D = (16.446, 13.0, 26.210665)  # F = AD - sqrt(BD^2 - (S + CD)^2)
-_E = (93.576667419, 2.747477419)  # F = -AE - BE S
-_F = (8.834924130, 20.0, 58.558326413)  # F = AF + sqrt(BF^2 - (S + CF)^2)
-_G = (16.0, 12.0, 55.0)
-_H = (9.519259302, 20.5, 49.5)
-
-
-def _arc(s: np.ndarray, a: float, b: float, c: float, sign: float) -> np.ndarray:
-    return a + sign * np.sqrt(np.maximum(b * b - (s + c) ** 2, 0.0))
-
-
-def s1002(s: Any, section: str | None = None) -> np.ndarray:
-    """S1002 wheel profile ``F(S)``, mm (radius increase over the tread datum; down positive).
-
-    Parameters
-    ----------
-    s
-        Lateral coordinate(s) in mm, -70 (flange back) to 60 (field side), 0 at the tread datum.
-    section
-        Evaluate one section's formula ("A" ... "H") regardless of the bounds (to check the joins);
-        by default each S uses the section it lies in.
-    """
-    s = np.asarray(s, dtype=float)
-    formulas = {
-        "A": lambda x: _A[0] - _A[1] * x,
-        "B": lambda x: np.polynomial.polynomial.polyval(x, _B),
-        "C": lambda x: np.polynomial.polynomial.polyval(x, _C),
-        "D": lambda x: _arc(x, *_D, -1.0),
-        "E": lambda x: -_E[0] - _E[1] * x,
-        "F": lambda x: _arc(x, *_F, 1.0),
-        "G": lambda x: _arc(x, *_G, 1.0),
-        "H": lambda x: _arc(x, *_H, 1.0),
-    }
-    if section is not None:
-        return formulas[section](s)
-    names = "HGFEDCBA"
-    index = np.clip(np.searchsorted(S1002_BOUNDS, s, side="right") - 1, 0, 7)
-    out = np.empty_like(s)
-    for k, name in enumerate(names):
-        mask = index == k
-        if np.any(mask):
-            out[mask] = formulas[name](s[mask])
-    return out
-
-
-# ---------------------------------------------------------------------------------------------
-# Profiles
-# ---------------------------------------------------------------------------------------------
-@dataclass(frozen=True, eq=False)
-class Profile:
-    """A wheel or rail cross-section ``vertical(lateral)`` in mm (convention: module docstring).
-
-    Attributes
-    ----------
-    name : the profile's name or file
-    kind : ``"wheel"`` or ``"rail"``
-    lateral, vertical : (n,) mm, lateral strictly increasing, vertical positive downward
-    source : where the figures come from
-    smoothing : RMS residual allowed to the smoothing spline, mm (0: interpolating spline)
-    """
-
-    name: str
-    kind: str
-    lateral: np.ndarray
-    vertical: np.ndarray
-    source: str = ""
-    smoothing: float = 0.0
-
-    @cached_property
-    def _spline(self):
-        from scipy.interpolate import CubicSpline, make_smoothing_spline
-
-        if self.smoothing <= 0:
-            return CubicSpline(self.lateral, self.vertical)
-        # make_smoothing_spline picks its penalty by GCV when lam is None; we want a stated
-        # smoothness instead: bisect the penalty until the RMS residual matches `smoothing`.
-        x, z = self.lateral, self.vertical
-        lo, hi = -12.0, 6.0
-        for _ in range(40):
-            mid = 0.5 * (lo + hi)
-            rms = float(np.sqrt(np.mean((make_smoothing_spline(x, z, lam=10**mid)(x) - z) ** 2)))
-            lo, hi = (mid, hi) if rms < self.smoothing else (lo, mid)
-        return make_smoothing_spline(x, z, lam=10**lo)
-
-    def __call__(self, lateral: Any, derivative: int = 0) -> np.ndarray:
-        """vertical (mm) or its ``derivative``-th derivative at ``lateral`` (mm)."""
-        return self._spline(np.asarray(lateral, dtype=float), derivative)
-
-    def curvature(self, lateral: Any) -> np.ndarray:
-        """Curvature of the section, 1/mm: ``v'' / (1 + v'^2)^1.5`` (v down positive), positive
-        for a convex rail head and for a concave (hollow) wheel section."""
-        d1, d2 = self(lateral, 1), self(lateral, 2)
-        return d2 / (1.0 + d1 * d1) ** 1.5
-
-    @property
-    def flange_tip(self) -> float:
-        """Lateral position of the largest vertical (a wheel's flange tip), mm."""
-        return float(self.lateral[np.argmax(self.vertical)])
-
-
-def s1002_profile(step: float = 0.01) -> Profile:
-    """S1002 sampled every ``step`` mm from -70 to 60 mm (its sections; interpolating spline)."""
-    s = np.linspace(-70.0, 60.0, int(round(130.0 / step)) + 1)
-    return Profile(
-        "S1002",
-        "wheel",
-        s,
-        s1002(s),
-        source="S1002 piecewise definition (EN 13715 / UIC 510-2 coefficients)",
-    )
-
-
-def _package_csv(name: str) -> Path:
-    return Path(str(resources.files("railmdo.vehiclemodels") / "data" / name))
-
-
-def _rows(path: Path) -> list[tuple[int, list[str]]]:
-    """Non-comment, non-empty rows with their 1-based line numbers."""
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ContactGeometryError(
-            f"{path}: cannot read the profile file ({exc.strerror})"
-        ) from None
-    rows = []
-    for number, line in enumerate(text.splitlines(), start=1):
-        if not line.strip() or line.lstrip().startswith("#"):
-            continue
-        rows.append((number, re.split(r"[,;\s]+", line.strip())))  # comma, semicolon or blanks
-    return rows
-
-
-def read_profile_csv(path: str | Path, kind: str, smoothing: float = 0.01) -> Profile:
-    """A measured or worn profile from a CSV of ``lateral, vertical`` rows in mm.
-
-    Convention (see the module docstring): lateral positive toward the field side, vertical
-    positive downward; a wheel's lateral from its tread datum (flange at negative lateral, flange
-    back at about -70 mm), a rail's from its head centre line. Lines starting with ``#`` and one
-    header line are skipped. Raises :class:`ContactGeometryError` naming the file and the row:
-    fewer than 20 points, a row that is not two numbers, a lateral coordinate that does not
-    increase (crop near-vertical parts such as the flange back), a lateral span outside 20-300
-    mm (metres or micrometres), a wheel whose flange is not at negative lateral, or a spike (a
-    point more than 0.5 mm from the chord of its neighbours).
-
-    Parameters
-    ----------
-    smoothing
-        RMS residual allowed to the cubic smoothing spline, mm (>= 0 and <= 0.1; 0 interpolates).
-    """
-    path = Path(path)
-    if kind not in ("wheel", "rail"):
-        raise ContactGeometryError(f"kind: must be 'wheel' or 'rail' (got {kind!r})")
-    if not (0.0 <= smoothing <= 0.1):
-        raise ContactGeometryError(f"smoothing: must be >= 0 and <= 0.1 mm (got {smoothing:g})")
-    rows = _rows(path)
-    values, lines = [], []
-    for k, (number, row) in enumerate(rows):
-        try:
-            if len(row) != 2:
-                raise ValueError
-            pair = (float(row[0]), float(row[1]))
-        except ValueError:
-            if k == 0:  # one header line
-                continue
-            raise ContactGeometryError(
-                f"{path.name} row {number}: expected two numbers (lateral, vertical in mm), "
-                f"got {','.join(row)!r}"
-            ) from None
-        if not all(math.isfinite(v) for v in pair):
-            raise ContactGeometryError(f"{path.name} row {number}: not a finite number")
-        values.append(pair)
-        lines.append(number)
-    if len(values) < MIN_POINTS:
-        raise ContactGeometryError(
-            f"{path.name}: {len(values)} points; at least {MIN_POINTS} are needed"
-        )
-    xy = np.array(values)
-    x, z = xy[:, 0], xy[:, 1]
-    bad = np.nonzero(np.diff(x) <= 0)[0]
-    if bad.size:
-        i = bad[0] + 1
-        raise ContactGeometryError(
-            f"{path.name} row {lines[i]}: lateral {x[i]:g} mm does not increase (previous "
-            f"{x[i - 1]:g} mm); lateral must increase strictly: crop near-vertical parts such "
-            "as the flange back"
-        )
-    span = float(x[-1] - x[0])
-    if not (20.0 <= span <= 300.0):
-        hint = "metres?" if span < 20.0 else "not millimetres?"
-        raise ContactGeometryError(
-            f"{path.name}: lateral span {span:g} must be 20-300 mm ({hint}); give millimetres"
-        )
-    # spike: distance of each point from the chord through its neighbours
-    p0, p1, p2 = xy[:-2], xy[1:-1], xy[2:]
-    chord = p2 - p0
-    cross = chord[:, 0] * (p1 - p0)[:, 1] - chord[:, 1] * (p1 - p0)[:, 0]
-    dist = np.abs(cross) / np.hypot(chord[:, 0], chord[:, 1])
-    if dist.max() > SPIKE_TOLERANCE:
-        i = int(np.argmax(dist)) + 1
-        raise ContactGeometryError(
-            f"{path.name} row {lines[i]}: spike, {dist[i - 1]:.3g} mm off the line through its "
-            f"neighbours (more than {SPIKE_TOLERANCE:g} mm)"
-        )
-    if kind == "wheel" and x[np.argmax(z)] >= 0:
-        raise ContactGeometryError(
-            f"{path.name}: the wheel's largest vertical (its flange tip) is at lateral "
-            f"{x[np.argmax(z)]:g} mm; it must be at negative lateral with vertical positive "
-            "downward (mirrored or upside down?)"
-        )
-    return Profile(path.name, kind, x, z, source=str(path), smoothing=smoothing)
-
-
-def _package_profile(name: str, kind: str) -> Profile:
-    if kind == "wheel" and name.upper() == "S1002":
-        return s1002_profile()
-    if kind == "rail" and name.upper() in RAIL_PROFILES:
-        p = read_profile_csv(_package_csv("profile_60E1.csv"), "rail", smoothing=0.0)
-        return Profile("60E1", "rail", p.lateral, p.vertical, source=_csv_source(p.source))
-    names = WHEEL_PROFILES if kind == "wheel" else RAIL_PROFILES
-    raise ContactGeometryError(
-        f"{kind}: unknown profile {name!r}; use one of {', '.join(names)} or a CSV file path"
-    )
-
-
-def _csv_source(path: str) -> str:
-    lines = [ln[1:].strip() for ln in Path(path).read_text().splitlines() if ln.startswith("#")]
-    return " ".join(lines[1:3])
-
-
-def load_profile(spec: str | Path | Profile, kind: str, smoothing: float = 0.01) -> Profile:
-    """A profile by name (``"S1002"``, ``"60E1"``), CSV path, or an existing :class:`Profile`."""
-    if isinstance(spec, Profile):
-        return spec
-    text = str(spec)
-    if text.lower().endswith((".csv", ".txt", ".dat")) or Path(text).is_file():
-        return read_profile_csv(text, kind, smoothing)
-    return _package_profile(text, kind)
-
-
-# ---------------------------------------------------------------------------------------------
-# Equivalent conicity (EN 15302)
-# ---------------------------------------------------------------------------------------------
-_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(400)
-
-
-def _antiderivative(y: np.ndarray, dr: np.ndarray) -> Callable[[Any], np.ndarray]:
-    """S(y) = int_{y0}^{y} delta_r, exact for linearly interpolated delta_r."""
-    h = np.diff(y)
-    nodes = np.concatenate([[0.0], np.cumsum(0.5 * h * (dr[1:] + dr[:-1]))])
-    slope = np.diff(dr) / h
-
-    def s(x):
-        x = np.asarray(x, dtype=float)
-        i = np.clip(np.searchsorted(y, x, side="right") - 1, 0, len(h) - 1)
-        t = x - y[i]
-        return nodes[i] + dr[i] * t + 0.5 * slope[i] * t * t
-
-    s.nodes = nodes
-    return s
-
-
-def equivalent_conicity(
-    y: Any, delta_r: Any, amplitude: float, method: str = "integration"
-) -> float:
-    """EN 15302 equivalent conicity ``tan gamma_e`` of a rolling radius difference function.
-
-    Parameters
-    ----------
-    y, delta_r
-        Lateral shift of the wheelset (strictly increasing) and ``r_left - r_right``, in one
-        length unit (m or mm: the result is dimensionless).
-    amplitude
-        ``yhat``, half the peak-to-peak lateral amplitude of the kinematic oscillation, in the
-        unit of ``y`` (> 0).
-    method
-        ``"integration"`` (Annex B, default; see the module docstring) or ``"regression"``
-        (Annex C, least-squares line on ``|y| <= yhat``).
-
-    Returns
-    -------
-    float
-        ``tan gamma_e``; 0 when the oscillation stays in a band where ``delta_r = 0``; NaN when
-        an oscillation of this amplitude does not fit in the table, or does not exist (where
-        ``delta_r`` falls somewhere, ``S`` has several wells: the oscillation is taken about the
-        well nearest y = 0 and its width may jump over ``2 yhat``).
-    """
-    y = np.asarray(y, dtype=float)
-    dr = np.asarray(delta_r, dtype=float)
-    if y.ndim != 1 or y.shape != dr.shape or y.size < 3 or np.any(np.diff(y) <= 0):
-        raise ContactGeometryError("y, delta_r: equally long 1-D tables, y strictly increasing")
-    if not (amplitude > 0):
-        raise ContactGeometryError(f"amplitude: must be > 0 (got {amplitude!r})")
-    if method == "regression":
-        mask = np.abs(y) <= amplitude * (1 + 1e-12)
-        if mask.sum() < 2 or y[0] > -amplitude + 1e-12 * amplitude or y[-1] < amplitude * 0.999:
-            return math.nan
-        return float(np.polyfit(y[mask], dr[mask], 1)[0] / 2.0)
-    if method != "integration":
-        raise ContactGeometryError(f"method: must be 'integration' or 'regression' ({method!r})")
-    s = _antiderivative(y, dr)
-    nodes = s.nodes
-    # centre of the oscillation: the minimum of S nearest y = 0 among the local minima
-    interior = np.nonzero((nodes[1:-1] <= nodes[:-2]) & (nodes[1:-1] <= nodes[2:]))[0] + 1
-    if interior.size == 0:
-        return math.nan
-    k = int(interior[np.argmin(np.abs(y[interior]))])
-    s_min = nodes[k]
-    left_cap = float(np.max(nodes[: k + 1]))
-    right_cap = float(np.max(nodes[k:]))
-    cap = min(left_cap, right_cap)
-    scale = max(float(np.ptp(nodes)), 1e-300)
-
-    def crossing(level: float, side: int) -> float:
-        """First y from the centre outward (side -1: left, +1: right) where S reaches level."""
-        from scipy.optimize import brentq
-
-        idx = np.arange(k, -1, -1) if side < 0 else np.arange(k, len(y))
-        j = idx[np.argmax(nodes[idx] >= level)]
-        prev = j + 1 if side < 0 else j - 1
-        a, b = sorted((y[prev], y[j]))
-        if s(a) - level == 0:
-            return float(a)
-        return float(brentq(lambda x: float(s(x)) - level, a, b, xtol=1e-14 * (b - a) + 1e-300))
-
-    # width of the flat bottom (delta_r = 0 band) at the centre
-    flat = np.abs(nodes - s_min) <= 1e-12 * scale
-    lo = k
-    while lo > 0 and flat[lo - 1]:
-        lo -= 1
-    hi = k
-    while hi < len(y) - 1 and flat[hi + 1]:
-        hi += 1
-    if y[hi] - y[lo] >= 2 * amplitude:
-        return 0.0
-    top = cap - 1e-12 * scale
-    if top <= s_min or crossing(top, 1) - crossing(top, -1) < 2 * amplitude:
-        return math.nan
-    from scipy.optimize import brentq
-
-    def width_error(level: float) -> float:
-        return crossing(level, 1) - crossing(level, -1) - 2 * amplitude
-
-    level = brentq(width_error, s_min + 1e-15 * scale, top, xtol=1e-15 * scale, rtol=1e-13)
-    if abs(width_error(level)) > 1e-3 * amplitude:
-        # the width jumps over 2 yhat (a hump of S between two wells: delta_r falls somewhere,
-        # e.g. a hollow worn wheel): no kinematic oscillation has this amplitude
-        return math.nan
-    y1, y2 = crossing(level, -1), crossing(level, 1)
-    centre, half = 0.5 * (y1 + y2), 0.5 * (y2 - y1)
-    theta = 0.5 * np.pi * (_GL_NODES + 1.0)
-    yy = centre - half * np.cos(theta)
-    depth = np.maximum(level - s(yy), 1e-300)
-    # L / sqrt(e r0) = 2 int dy / sqrt(2 (C - S)); tan gamma_e = 2 pi^2 e r0 / L^2
-    wavelength = 2.0 * np.sum(0.5 * np.pi * _GL_WEIGHTS * half * np.sin(theta) / np.sqrt(2 * depth))
-    return float(2.0 * np.pi**2 / wavelength**2)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1102,55 +678,13 @@ def contact_geometry(
     return ContactGeometry(w, r, setup, ys, roll=col("roll", scale=1.0), wheel_right=w_right, **kw)
 
 
-# ---------------------------------------------------------------------------------------------
-# EN 15302 reference data (package data, sources in the files' headers)
-# ---------------------------------------------------------------------------------------------
-ANNEX_E_CASES = tuple(f"E{i}" for i in range(1, 10))
-
-
-def _read_table(name: str) -> list[list[str]]:
-    lines = _package_csv(name).read_text().splitlines()
-    rows = [ln.split(",") for ln in lines if ln and not ln.startswith("#")]
-    return rows[1:]
-
-
-def annex_e_delta_r(case: str) -> tuple[np.ndarray, np.ndarray]:
-    """EN 15302 Annex E reference rolling radius difference of ``case`` ("E1" ... "E9"):
-    (y mm, delta_r mm)."""
-    rows = [r for r in _read_table("en15302_annex_e_delta_r.csv") if r[0] == case]
-    if not rows:
-        raise ContactGeometryError(f"case: must be one of {', '.join(ANNEX_E_CASES)} ({case!r})")
-    a = np.array([[float(r[1]), float(r[2])] for r in rows])
-    return a[:, 0], a[:, 1]
-
-
-def annex_e_conicity(case: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """EN 15302 Annex E reference equivalent conicity of ``case``: (amplitude mm,
-    tan gamma_e, upper, lower limit as tabulated)."""
-    rows = [r for r in _read_table("en15302_annex_e_conicity.csv") if r[0] == case]
-    if not rows:
-        raise ContactGeometryError(f"case: must be one of {', '.join(ANNEX_E_CASES)} ({case!r})")
-    a = np.array([[float(x) for x in r[1:]] for r in rows])
-    return a[:, 0], a[:, 1], a[:, 2], a[:, 3]
-
-
-def annex_f_tolerance(tan_gamma_e: Any) -> np.ndarray:
-    """EN 15302 Annex F tolerance of a reference conicity: min(0.05, 0.5 tan gamma_e)."""
-    return np.minimum(0.05, 0.5 * np.asarray(tan_gamma_e, dtype=float))
-
-
-def annex_d_profile(name: str) -> Profile:
-    """An EN 15302 Annex D reference profile: wheel ``"A"``, ``"B"``, ``"H"``, ``"I"`` or
-    rail ``"rail A"`` (already inclined 1:40: use it with inclination 0), interpolated."""
-    file = "en15302_annex_d_rail_A.csv" if name == "rail A" else f"en15302_annex_d_wheel_{name}.csv"
-    if name not in ("A", "B", "H", "I", "rail A"):
-        raise ContactGeometryError(f"name: must be A, B, H, I or 'rail A' (got {name!r})")
-    kind = "rail" if name == "rail A" else "wheel"
-    p = read_profile_csv(_package_csv(file), kind, smoothing=0.0)
-    return Profile(f"Annex D {name}", kind, p.lateral, p.vertical, source=_csv_source(p.source))
-
-
-__all__ = [
+__all__ = [  # the profiles' and the conicity's names too, as before the split
+    "ANNEX_E_CASES",
+    "GAUGE_POINT_DEPTH",
+    "RAIL_PROFILES",
+    "S1002_BOUNDS",
+    "TREAD_DATUM",
+    "WHEEL_PROFILES",
     "annex_d_profile",
     "annex_e_conicity",
     "annex_e_delta_r",
