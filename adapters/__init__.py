@@ -16,12 +16,19 @@ analyses need.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import import_module
 from importlib.metadata import entry_points
+from typing import Any
 
-from railmdo.vehiclemodels.port import Backend, Capability, CapabilityError, missing_methods
+from railmdo.vehiclemodels.port import (
+    Backend,
+    BackendOption,
+    Capability,
+    CapabilityError,
+    missing_methods,
+)
 
 ENTRY_POINT_GROUP = "railmdo.backends"
 _BUILTIN = {
@@ -45,6 +52,10 @@ class BackendLoadError(BackendError):
 
 class InvalidBackendError(BackendError, TypeError):
     """The object an entry point produced lacks a name, capabilities or a declared method."""
+
+
+class BackendOptionError(BackendError, ValueError):
+    """An option given to a backend that it does not declare, or out of its declared range."""
 
 
 class RegistryWarning(UserWarning):
@@ -121,8 +132,40 @@ def registry_warnings() -> list[str]:
     return _scan()[1]
 
 
-def load_backend(name: str) -> tuple[Backend, BackendEntry]:
-    """Import and instantiate the backend registered as ``name``, without checking its shape.
+def backend_options(factory: object) -> dict[str, BackendOption]:
+    """The options a backend's class or factory declares (``OPTIONS``), by name."""
+    declared = getattr(factory, "OPTIONS", None) or {}
+    return dict(declared) if isinstance(declared, dict) else {}
+
+
+def parse_options(name: str, factory: object, options: Mapping[str, Any]) -> dict[str, Any]:
+    """``options`` checked against what the backend ``name`` declares, typed.
+
+    Raises
+    ------
+    BackendOptionError
+        Naming the backend, the option and the allowed values.
+    """
+    declared = backend_options(factory)
+    out = {}
+    for key, value in options.items():
+        if key not in declared:
+            known = ", ".join(sorted(declared)) or "none"
+            raise BackendOptionError(
+                f"backend {name!r}: unknown option {key!r} (it declares: {known})"
+            )
+        try:
+            out[key] = declared[key].parse(value)
+        except ValueError as exc:
+            raise BackendOptionError(f"backend {name!r}: option {key}: {exc}") from None
+    return out
+
+
+def load_backend(
+    name: str, options: Mapping[str, Any] | None = None
+) -> tuple[Backend, BackendEntry]:
+    """Import and instantiate the backend registered as ``name`` (with ``options``, checked
+    against its declared ``OPTIONS``, as keyword arguments), without checking its shape.
 
     Raises
     ------
@@ -146,11 +189,13 @@ def load_backend(name: str) -> tuple[Backend, BackendEntry]:
         raise BackendLoadError(
             f"backend {name!r}: {entry.describe()} cannot be loaded: {type(exc).__name__}: {exc}"
         ) from exc
+    kwargs = parse_options(name, factory, options or {})
     try:
-        backend = factory()
+        backend = factory(**kwargs)
     except Exception as exc:  # noqa: BLE001
+        given = ", ".join(f"{k}={v!r}" for k, v in kwargs.items()) or "no arguments"
         raise BackendLoadError(
-            f"backend {name!r}: {entry.describe()}: calling {entry.value}() with no arguments "
+            f"backend {name!r}: {entry.describe()}: calling {entry.value}() with {given} "
             f"raised {type(exc).__name__}: {exc}"
         ) from exc
     return backend, entry
@@ -167,8 +212,9 @@ def name_warnings(name: str, backend: object) -> list[str]:
     return []
 
 
-def get_backend(name: str) -> Backend:
-    """A new backend instance by name.
+def get_backend(name: str, options: Mapping[str, Any] | None = None) -> Backend:
+    """A new backend instance by name, made with ``options`` (checked against the options the
+    backend declares, see :class:`~railmdo.vehiclemodels.port.BackendOption`).
 
     Raises
     ------
@@ -188,7 +234,7 @@ def get_backend(name: str) -> Backend:
     """
     from railmdo.adapters.checked import checked, validity_problems
 
-    backend, entry = load_backend(name)
+    backend, entry = load_backend(name, options)
     problems = missing_methods(backend) + validity_problems(backend)
     if problems:
         raise InvalidBackendError(
@@ -207,9 +253,11 @@ ANALYSIS_CAPABILITIES = {
 }
 
 
-def require_capabilities(name: str, analyses: Iterable[str]) -> Backend:
-    """The backend registered as ``name``, if it offers what each of ``analyses`` (``stability``,
-    ``ride``, ``curving``; see :data:`ANALYSIS_CAPABILITIES`) needs.
+def require_capabilities(
+    name: str, analyses: Iterable[str], options: Mapping[str, Any] | None = None
+) -> Backend:
+    """The backend registered as ``name`` (made with ``options``), if it offers what each of
+    ``analyses`` (``stability``, ``ride``, ``curving``; see :data:`ANALYSIS_CAPABILITIES`) needs.
 
     Raises
     ------
@@ -219,7 +267,7 @@ def require_capabilities(name: str, analyses: Iterable[str]) -> Backend:
     BackendError
         As :func:`get_backend`.
     """
-    backend = get_backend(name)
+    backend = get_backend(name, options)
     missing = [a for a in analyses if ANALYSIS_CAPABILITIES[a] not in backend.capabilities]
     if missing:
         offered = ", ".join(sorted(c.value for c in backend.capabilities)) or "nothing"
@@ -237,6 +285,7 @@ class BackendInfo:
     error: str | None = None
     warnings: tuple[str, ...] = field(default_factory=tuple)
     validity: dict = field(default_factory=dict)  # name -> (low, high) the backend declares
+    options: dict = field(default_factory=dict)  # name -> BackendOption it declares
 
 
 def describe_backends() -> tuple[list[BackendInfo], list[str]]:
@@ -265,6 +314,7 @@ def describe_backends() -> tuple[list[BackendInfo], list[str]]:
                 error="; ".join(problems) or None,
                 warnings=tuple(name_warnings(name, backend)),
                 validity=dict(getattr(backend, "validity", None) or {}),
+                options=backend_options(backend),
             )
         )
     return infos, registry_warnings()
@@ -277,10 +327,12 @@ __all__ = [
     "BackendError",
     "BackendInfo",
     "BackendLoadError",
+    "BackendOptionError",
     "InvalidBackendError",
     "RegistryWarning",
     "UnknownBackendError",
     "available_backends",
+    "backend_options",
     "describe_backends",
     "get_backend",
     "load_backend",

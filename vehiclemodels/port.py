@@ -189,6 +189,66 @@ class MassMatrixBackend(Backend, Protocol):
         ...
 
 
+@dataclass(frozen=True)
+class BackendOption:
+    """One keyword argument a backend's constructor takes, declared with its type and range.
+
+    A backend class (or factory) declares ``OPTIONS = {"step": BackendOption(float, 1e-4,
+    low=0.0, high=0.1, unit="m")}``; railmdo checks the options a user gives (``railmdo ...
+    --backend-option step=1e-5``, a study file's ``[execution.backend_options]``) against it,
+    before the backend is made, and passes them to the constructor as keyword arguments.
+    ``low``/``high`` bound numbers (inclusive), ``choices`` strings.
+    """
+
+    kind: type  # float, int, str or bool
+    default: Any
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] | None = None
+    unit: str = ""
+    doc: str = ""
+
+    def describe(self) -> str:
+        """``"float, default 0.0001 m, from 0 to 0.1: finite-difference step"``."""
+        unit = f" {self.unit}" if self.unit else ""
+        text = f"{self.kind.__name__}, default {self.default!r}{unit}"
+        if self.choices:
+            text += f", one of {', '.join(self.choices)}"
+        if self.low is not None or self.high is not None:
+            lo = "-inf" if self.low is None else f"{self.low:g}"
+            hi = "inf" if self.high is None else f"{self.high:g}"
+            text += f", from {lo} to {hi}"
+        return text + (f": {self.doc}" if self.doc else "")
+
+    def parse(self, value: Any) -> Any:
+        """``value`` (a string from the command line, or typed) as this option's type.
+
+        Raises ValueError with the allowed values in words."""
+        want = self.describe().split(":")[0]
+        if isinstance(value, str) and self.kind is not str:
+            text = value.strip().lower()
+            try:
+                if self.kind is bool:
+                    value = {"true": True, "false": False}[text]
+                else:
+                    value = self.kind(text)
+            except (KeyError, ValueError):
+                raise ValueError(f"must be {want} (got {value!r})") from None
+        number = self.kind in (int, float) and not isinstance(value, bool)
+        if self.kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if not isinstance(value, self.kind) or (number and value != value):
+            raise ValueError(f"must be {want} (got {value!r})")
+        if self.choices is not None and value not in self.choices:
+            raise ValueError(f"must be one of {', '.join(self.choices)} (got {value!r})")
+        if number and (
+            (self.low is not None and value < self.low)
+            or (self.high is not None and value > self.high)
+        ):
+            raise ValueError(f"must be {want} (got {value!r})")
+        return value
+
+
 def missing_methods(backend: object) -> list[str]:
     """Problems with ``backend``'s shape: empty when it has a non-empty string ``name``, a
     frozenset of :class:`Capability` and a callable method for each declared capability.

@@ -73,6 +73,8 @@ class _VehicleDiscipline:
     variables: tuple[str, ...]
     bound_fraction: float = 0.2
     backend: str = "exudyn"
+    #: Keyword arguments of the backend's constructor (checked against its declared OPTIONS).
+    backend_options: tuple[tuple[str, Any], ...] = ()
 
     @property
     def design_inputs(self) -> tuple[str, ...]:
@@ -95,7 +97,13 @@ class _VehicleDiscipline:
             If this process cannot set them up (the backend or its engine is missing here,
             ...): the same for every design, so never recorded as a design's result.
         """
-        key = (self.vehicle.name, self.variables, self.bound_fraction, self.backend)
+        key = (
+            self.vehicle.name,
+            self.variables,
+            self.bound_fraction,
+            self.backend,
+            self.backend_options,
+        )
         found = _SESSIONS.get(key)
         if found is None or found[0] is not self.vehicle:
             try:
@@ -104,7 +112,8 @@ class _VehicleDiscipline:
 
                 _ignore_interrupt_in_worker()
                 space = DesignSpace(self.vehicle, self.bound_fraction, self.variables)
-                found = (self.vehicle, space, get_backend(self.backend))
+                backend = get_backend(self.backend, dict(self.backend_options))
+                found = (self.vehicle, space, backend)
             except Exception as exc:  # noqa: BLE001 - whatever it is, it is not the design's
                 raise EnvironmentFailure(
                     f"{getattr(self, 'name', 'discipline')}: cannot set up the backend "
@@ -270,7 +279,14 @@ class CurvingDiscipline(_VehicleDiscipline):
         )
 
     def nominal_result(self):
-        key = (self.vehicle.name, self.case, self.speed, self.options, self.backend)
+        key = (
+            self.vehicle.name,
+            self.case,
+            self.speed,
+            self.options,
+            self.backend,
+            self.backend_options,
+        )
         found = _NOMINAL_CURVING.get(key)
         if found is None or found[0] is not self.vehicle:
             found = (self.vehicle, self.simulate(self.vehicle))

@@ -244,12 +244,20 @@ class RailStudy:
         if "stability" in c.disciplines:
             out.append(
                 StabilityDiscipline(
-                    **common, backend=c.backend_for("stability"), options=c.stability.options()
+                    **common,
+                    backend=c.backend_for("stability"),
+                    backend_options=c.backend_options_for("stability"),
+                    options=c.stability.options(),
                 )
             )
         if "ride" in c.disciplines:
             out.append(
-                RideDiscipline(**common, backend=c.backend_for("ride"), options=c.ride.options)
+                RideDiscipline(
+                    **common,
+                    backend=c.backend_for("ride"),
+                    backend_options=c.backend_options_for("ride"),
+                    options=c.ride.options,
+                )
             )
         if "curving" in c.disciplines:
             cv = c.curving
@@ -257,6 +265,7 @@ class RailStudy:
                 CurvingDiscipline(
                     **common,
                     backend=c.backend_for("curving"),
+                    backend_options=c.backend_options_for("curving"),
                     case=cv.case,
                     speed=cv.speed,
                     options=cv.options,
@@ -584,6 +593,7 @@ class RailStudy:
             "seeds": self.config.run_seeds(),
             "backend": self.config.execution.backend,
             "backends": {d: self.config.backend_for(d) for d in self.config.disciplines},
+            "backend_options": self.config.execution.backend_options,
             "workers": self.workers,
             "scheduler": self.scheduler,
             "disciplines": list(self.config.disciplines),

@@ -199,9 +199,14 @@ class ExecutionSection(_Section):
     backends: dict[Literal["stability", "ride", "curving"], Annotated[str, Field(min_length=1)]] = (
         Field(
             default_factory=dict,
-            description="a backend per discipline, e.g. {stability = \"mine\"}; the others use "
+            description='a backend per discipline, e.g. {stability = "mine"}; the others use '
             "backend",
         )
+    )
+    backend_options: dict[str, dict[str, Any]] = Field(
+        default_factory=dict,
+        description="per backend name, keyword arguments of its constructor, e.g. "
+        "{fd_example = {step = 1e-5}} (checked against what the backend declares)",
     )
     timeout: float = Field(
         DEFAULT_TIMEOUT,
@@ -351,15 +356,29 @@ class StudyFile(_Section):
         """The backend a discipline runs on (``execution.backends``, else ``backend``)."""
         return self.execution.backends.get(discipline, self.execution.backend)
 
+    def backend_options_for(self, discipline: str) -> tuple[tuple[str, Any], ...]:
+        """The options the discipline's backend is made with, as sorted (key, value) pairs."""
+        given = self.execution.backend_options.get(self.backend_for(discipline), {})
+        return tuple(sorted(given.items()))
+
     def _check_backend(self) -> None:
         """Each discipline's backend exists and offers the capability the discipline needs."""
         from railmdo.adapters import BackendError, require_capabilities
         from railmdo.vehiclemodels.port import CapabilityError
 
+        used = {self.backend_for(d) for d in self.disciplines}
+        unused = sorted(set(self.execution.backend_options) - used)
+        if unused:
+            raise StudyFileError(
+                f"execution.backend_options.{unused[0]}: no discipline of this study runs on "
+                f"backend {unused[0]!r} (they run on {', '.join(sorted(used))})"
+            )
         for d in self.disciplines:
             key = f"execution.backends.{d}" if d in self.execution.backends else "execution.backend"
+            if self.backend_for(d) in self.execution.backend_options:
+                key = f"execution.backend_options.{self.backend_for(d)}"
             try:
-                require_capabilities(self.backend_for(d), [d])
+                require_capabilities(self.backend_for(d), [d], dict(self.backend_options_for(d)))
             except BackendError as exc:
                 reason = str(exc).removeprefix("backend: ")
                 raise StudyFileError(f"{key}: {reason}") from None

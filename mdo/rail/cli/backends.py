@@ -11,6 +11,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "backends", help="list the backends: distribution, version, capabilities, warnings"
     )
     p.add_argument("--json", action="store_true", help="print a machine-readable list")
+    p.add_argument(
+        "--verbose",
+        action="store_true",
+        help="also print each backend's declared options (type, default, range) and validity",
+    )
     p.set_defaults(run=run)
 
 
@@ -29,6 +34,7 @@ def run(args: argparse.Namespace) -> int:
                 "error": i.error,
                 "warnings": list(i.warnings),
                 "validity": {k: list(v) for k, v in i.validity.items()},
+                "options": {k: o.describe() for k, o in i.options.items()},
             }
             for i in infos
         ]
@@ -46,6 +52,9 @@ def run(args: argparse.Namespace) -> int:
     from railmdo.adapters.checked import range_text
 
     for i in infos:
+        if args.verbose:
+            for key, option in i.options.items():
+                print(f"{i.entry.name}: option {key}: {option.describe()}")
         for key, (low, high) in i.validity.items():
             print(f"{i.entry.name}: valid for {key} {range_text(low, high)}")
         if i.error:

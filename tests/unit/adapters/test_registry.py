@@ -68,7 +68,7 @@ def _distribution(root, name: str, entry_points: dict[str, str], modules: dict[s
 PLAIN = """
     import dataclasses
     from railmdo.adapters.reference import ReferenceBackend
-    from railmdo.vehiclemodels.port import BackendBase, Capability
+    from railmdo.vehiclemodels.port import BackendBase, BackendOption, Capability
 
     class Plain:
         name = "plain"
@@ -120,6 +120,20 @@ PLAIN = """
         name = "narrow"
         validity = {"wheel_rail.conicity": (0.05, 0.2), "speed": (None, 20.0)}
 
+    class Tunable(Plain):
+        name = "tunable"
+        OPTIONS = {
+            "scale": BackendOption(float, 1.0, low=0.5, high=2.0, doc="creep scale"),
+            "mode": BackendOption(str, "a", choices=("a", "b")),
+        }
+
+        def __init__(self, scale=1.0, mode="a"):
+            self.scale, self.mode = scale, mode
+
+        def lateral_matrices(self, vehicle):
+            m = super().lateral_matrices(vehicle)
+            return dataclasses.replace(m, K_creep=self.scale * m.K_creep, C_creep=self.scale * m.C_creep)
+
     class BadValidity(Plain):
         name = "bad_validity"
         validity = {"wheel_rail.conicty": (0.05, 0.2), "speed": (30.0, 20.0)}
@@ -144,6 +158,7 @@ def third_party(tmp_path, monkeypatch):
             "raises_conicity": "acme_rail:RaisesConicity",
             "narrow": "acme_rail:Narrow",
             "bad_validity": "acme_rail:BadValidity",
+            "tunable": "acme_rail:Tunable",
         },
         {"acme_rail": PLAIN},
     )
@@ -413,3 +428,60 @@ def test_a_lateral_only_backend_runs_stability_beside_exudyn(third_party):
     read_study_text(text.format("plain")).check_models()  # curving on exudyn: complete
     with pytest.raises(StudyFileError, match=r"^execution\.backends\.stability: .*'massonly'"):
         read_study_text(text.format("massonly")).check_models()
+
+
+def test_backend_options_are_checked_against_the_declaration_and_passed(third_party):
+    from railmdo.adapters import BackendOptionError
+
+    b = get_backend("tunable", {"scale": "1.5", "mode": "b"})  # strings from the command line
+    assert (b.scale, b.mode) == (1.5, "b")
+    with pytest.raises(BackendOptionError) as info:
+        get_backend("tunable", {"scale": 3})
+    assert str(info.value) == (
+        "backend 'tunable': option scale: must be float, default 1.0, from 0.5 to 2 (got 3.0)"
+    )
+    with pytest.raises(BackendOptionError, match=r"option mode: must be one of a, b \(got 'c'\)"):
+        get_backend("tunable", {"mode": "c"})
+    with pytest.raises(
+        BackendOptionError, match=r"unknown option 'scal' \(it declares: mode, scale\)"
+    ):
+        get_backend("tunable", {"scal": 1.0})
+    with pytest.raises(
+        BackendOptionError, match=r"'plain': unknown option 'x' \(it declares: none\)"
+    ):
+        get_backend("plain", {"x": 1})
+
+
+def test_a_study_passes_each_backend_its_options(third_party):
+    from railmdo.mdo.rail.rail_study import RailStudy
+    from railmdo.mdo.rail.studyfile import StudyFileError, read_study_text
+
+    text = (
+        'disciplines = ["stability"]\n[utility]\nweight_sets = [[0, 0, 1]]\n'
+        '[execution]\nbackend = "tunable"\n[execution.backend_options]\n{0}\n'
+    )
+    study = RailStudy(read_study_text(text.format("tunable = { scale = 2.0 }")), progress=None)
+    (discipline,) = study.disciplines()
+    assert discipline.backend_options == (("scale", 2.0),)
+    assert discipline.session()[1].scale == 2.0  # made with it
+    nominal = {v.name: v.nominal for v in study.variables()}
+    unscaled = type(discipline)(discipline.vehicle, discipline.variables, backend="tunable")
+    base = unscaled.evaluate(nominal)["critical_speed"]
+    assert discipline.evaluate(nominal)["critical_speed"] != base  # and it changed the answer
+    with pytest.raises(
+        StudyFileError, match=r"^execution\.backend_options\.tunable: .*option scale"
+    ):
+        read_study_text(text.format("tunable = { scale = 9.0 }")).check_models()
+    with pytest.raises(StudyFileError, match=r"backend_options\.exudyn: no discipline .* runs on"):
+        read_study_text(text.format("exudyn = { x = 1 }")).check_models()
+
+
+def test_cli_backends_verbose_shows_declared_options_and_ranges(third_party, capsys):
+    from railmdo.mdo.rail.cli import main
+
+    assert main(["backends", "--verbose"]) == 0
+    out = capsys.readouterr().out
+    assert "tunable: option scale: float, default 1.0, from 0.5 to 2: creep scale" in out
+    assert "tunable: option mode: str, default 'a', one of a, b" in out
+    assert "narrow: valid for wheel_rail.conicity from 0.05 to 0.2" in out
+    assert "narrow: valid for speed <= 20" in out

@@ -26,7 +26,7 @@ from railmdo.vehiclemodels.layout import (
     build_layout,
     lateral_labels,
 )
-from railmdo.vehiclemodels.port import Capability, LateralMatrices
+from railmdo.vehiclemodels.port import BackendOption, Capability, LateralMatrices
 from railmdo.vehiclemodels.vehicle import Vehicle
 
 __version__ = "1.0.0"
@@ -129,6 +129,16 @@ class FiniteDifferenceBackend:
 
     name = "fd_example"
     capabilities = frozenset({Capability.LATERAL})
+    #: The constructor's options, declared so that railmdo checks them before it makes the
+    #: backend (``--backend-option step=1e-5``, ``[execution.backend_options]``).
+    OPTIONS = {
+        "step": BackendOption(
+            float, 1e-4, low=1e-9, high=1e-2, doc="finite-difference step (m, rad, m/s, rad/s)"
+        ),
+        "scheme": BackendOption(
+            str, "central", choices=("central", "forward"), doc="difference scheme"
+        ),
+    }
 
     def __init__(self, step: float = 1e-4, scheme: str = "central") -> None:
         if scheme not in ("central", "forward"):
