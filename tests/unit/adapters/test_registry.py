@@ -132,7 +132,8 @@ PLAIN = """
 
         def lateral_matrices(self, vehicle):
             m = super().lateral_matrices(vehicle)
-            return dataclasses.replace(m, K_creep=self.scale * m.K_creep, C_creep=self.scale * m.C_creep)
+            k, c = self.scale * m.K_creep, self.scale * m.C_creep
+            return dataclasses.replace(m, K_creep=k, C_creep=c)
 
     class BadValidity(Plain):
         name = "bad_validity"
