@@ -13,7 +13,10 @@ Splits (``name: GA generations, SQP iterations, SQP starts``):
 - ``ga10+sqp8``: the same GA, a longer polish;
 - ``ga4+sqp8``: a short GA, a longer polish;
 - ``ga4+sqp3x3``: a short GA, 3-iteration polishes from its 3 best distinct designs;
-- ``sqp16``: SQP alone from the nominal design (16 iterations).
+- ``sqp16``: SQP alone from the nominal design (16 iterations);
+- ``reference``: SLSQP run to convergence (at most 40 iterations, ftol 1e-9) from the three
+  best distinct designs already in the store for this weight set (whatever earlier splits and
+  seeds found), the reference optimum the others are measured against.
 
 Run: ``python benchmarks/optimizer_split.py [--seeds 0,1,2] [--folder DIR] [--splits a,b]``;
 the folder keeps the store, so a second call reads every design back.
@@ -54,6 +57,7 @@ SPLITS = {
         Split("ga4+sqp8", 4, 8),
         Split("ga4+sqp3x3", 4, 3, 3),
         Split("sqp16", 0, 16),
+        Split("reference", 0, 40, 3),
     )
 }
 
@@ -83,6 +87,36 @@ def distinct_best(result, k: int, names: list[str], span: np.ndarray, gap: float
     return chosen
 
 
+def nominal_criteria(study: RailStudy) -> dict[str, float]:
+    """The nominal design's outputs, straight from the disciplines (one design)."""
+    x = {v.name: v.nominal for v in study.variables()}
+    out: dict[str, float] = {}
+    for d in study.disciplines():
+        out.update(d.evaluate(x))
+    return out
+
+
+def best_in_store(study: RailStudy, utility, k: int, names, span) -> list[np.ndarray]:
+    """The ``k`` best distinct designs of the whole store under ``utility`` (normalized)."""
+    from railmdo.mdo.store import EvaluationStore
+
+    lo = np.array([v.lower for v in study.variables()])
+    with EvaluationStore(study.folder / "store.sqlite") as store:
+        records = [e for e in store.records() if e.ok]
+    ranked = sorted(records, key=lambda e: utility(e.outputs))
+    chosen: list[np.ndarray] = []
+    for e in ranked:
+        if not all(n in e.design for n in names):
+            continue
+        x = np.array([e.design[n] for n in names])
+        if all(np.max(np.abs(x - c) / span) >= 0.05 for c in chosen):
+            chosen.append(x)
+        if len(chosen) == k:
+            break
+    assert all(np.all(x >= lo - 1e-12) for x in chosen)
+    return chosen
+
+
 def run_split(study: RailStudy, split: Split, ws, seed: int) -> dict:
     label = f"{weights_label(ws)}.s{seed}.{split.name}"
     utility = study.weighted_sum(ws)
@@ -108,9 +142,15 @@ def run_split(study: RailStudy, split: Split, ws, seed: int) -> dict:
         points += curve(res)
         nominal = res.nominal
         starts = distinct_best(res, split.starts, names, span)
+    if split.name == "reference":
+        nominal = nominal_criteria(study)
+        starts = best_in_store(study, utility.with_nominal(nominal), split.starts, names, span)
     best_start = points[-1][1] if points else np.inf
     for j, x0 in enumerate(starts):
-        sqp = Optimizer("sqp", options={"maxiter": split.iterations, "step": o.polish_step})
+        options = {"maxiter": split.iterations, "step": o.polish_step}
+        if split.name == "reference":
+            options["ftol"] = 1e-9
+        sqp = Optimizer("sqp", options=options)
         vs = [
             DesignVariable(v.name, v.lower, v.upper, float(x), v.unit)
             for v, x in zip(variables, x0, strict=True)
