@@ -111,12 +111,21 @@ class ConformanceReport:
     timing: str = ""
     warnings: tuple[str, ...] = ()
     thorough: bool = False
+    level: str = "equivalent"
 
     @property
     def tolerances(self) -> str:
         """Every tolerance applied, in words."""
-        from railmdo.adapters.conformance import curving, vertical
+        from railmdo.adapters.conformance import curving, model, vertical
 
+        if self.level == "model":
+            return (
+                f"model level: V_c {model.CRITICAL_SPEED_TOLERANCE:.0%}, the critical mode's "
+                f"kind, frequencies {model.FREQUENCY_TOLERANCE:.0%}, A_R "
+                f"{model.RIDE_TOLERANCE:.0%}, end angles of attack and L/V "
+                f"{model.STEADY_TOLERANCE:.0%} of the largest, wheel loads "
+                f"{model.LOAD_SUM_TOLERANCE:g} (relative); symmetric M, K, C, M positive definite"
+            )
         parts = [
             f"matrix entries {self.matrix_tolerance:g} (scaled), eigenvalues "
             f"{self.eigenvalue_tolerance:g} (relative)"
@@ -144,7 +153,7 @@ class ConformanceReport:
         n = len(self.findings)
         verdict = "conforms" if self.ok else f"FAILS ({n} finding{'s' if n > 1 else ''})"
         lines = [
-            f"backend {self.backend!r} {verdict}; capabilities: "
+            f"backend {self.backend!r} {verdict} at level {self.level!r}; capabilities: "
             f"{', '.join(self.capabilities) or 'none'}",
             f"tolerances: {self.tolerances}",
             "checked"
@@ -184,6 +193,7 @@ class ConformanceReport:
             "timing": self.timing,
             "warnings": list(self.warnings),
             "thorough": self.thorough,
+            "level": self.level,
         }
 
     def to_json(self, path: str | Path) -> None:
@@ -334,6 +344,7 @@ def conformance_report(
     reference: Backend | None = None,
     vehicles: dict[str, Vehicle] | None = None,
     thorough: bool = False,
+    level: str | None = None,
 ) -> ConformanceReport:
     """Run the whole suite on ``backend`` (an object, or a registered name to load); never
     raises for anything the backend does: every failure is a finding.
@@ -346,9 +357,15 @@ def conformance_report(
     vehicles : name -> vehicle; :func:`conformance_vehicles` by default.
     thorough : add random designs over the design box, and run curving on every vehicle at
         every speed of :data:`railmdo.adapters.conformance.curving.SPEEDS` (minutes).
+    level : ``"equivalent"`` (railmdo's own model: matrices and histories compared) or
+        ``"model"`` (another model of the same vehicle: results and invariants, see
+        :mod:`railmdo.adapters.conformance.model`); by default the level the backend declares
+        as ``conformance_level`` (``"equivalent"`` if it declares none).
     """
     from railmdo.adapters import BackendError, load_backend
     from railmdo.adapters.checked import unwrap
+    from railmdo.adapters.conformance.model import CHECKS as MODEL_CHECKS
+    from railmdo.adapters.conformance.model import LEVELS
     from railmdo.adapters.reference import ReferenceBackend
 
     registered_as = None
@@ -363,6 +380,10 @@ def conformance_report(
     vehicles = conformance_vehicles(thorough) if vehicles is None else vehicles
     name = getattr(backend, "name", None)
     label = name if isinstance(name, str) and name else (registered_as or repr(backend))
+    level = level if level is not None else getattr(backend, "conformance_level", "equivalent")
+    if level not in LEVELS:
+        bad = Finding("protocol", f"conformance_level {level!r}: must be one of {LEVELS}")
+        return ConformanceReport(label, (), (bad,), ("protocol",), thorough=thorough)
     findings = [Finding("protocol", p) for p in missing_methods(backend)]
     findings += [Finding("registry", p) for p in _registry_findings(backend, registered_as)]
     caps = getattr(backend, "capabilities", None)
@@ -407,9 +428,10 @@ def conformance_report(
                 runs = module.cases(vehicles, thorough)
             else:
                 runs = [(vehicle_name, v, {}) for vehicle_name, v in vehicles.items()]
+            check = MODEL_CHECKS[cap.value] if level == "model" else module.check
             for run_label, vehicle, kwargs in runs:
                 try:
-                    messages = module.check(backend, reference, vehicle, **kwargs)
+                    messages = check(backend, reference, vehicle, **kwargs)
                 except CapabilityError as exc:
                     messages = [f"declared, but {method} raised CapabilityError: {exc}"]
                 except NotImplementedError as exc:
@@ -432,6 +454,7 @@ def conformance_report(
         timing=timing,
         warnings=tuple(slow),
         thorough=thorough,
+        level=level,
     )
 
 

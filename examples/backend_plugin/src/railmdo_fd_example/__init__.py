@@ -84,14 +84,21 @@ def suspension_forces(layout: Layout, q: np.ndarray, qd: np.ndarray) -> np.ndarr
     return generalized(out)
 
 
-def wheel_rail_forces(layout: Layout, q: np.ndarray, qd: np.ndarray, speed: float) -> np.ndarray:
+def wheel_rail_forces(
+    layout: Layout, q: np.ndarray, qd: np.ndarray, speed: float, simplified: bool = False
+) -> np.ndarray:
     """Generalized wheel-rail forces at forward ``speed`` (m/s): linear Kalker creep forces in
-    the creepages, the gravity stiffness of the contact angles, the spin gyroscopic moment."""
+    the creepages, the gravity stiffness of the contact angles, the spin gyroscopic moment.
+
+    ``simplified``: the classic simplified wheel-rail model instead (Wickens' textbook form):
+    no spin creep (f23 = 0) and no gravitational yaw stiffness; another model of the same
+    vehicle, not railmdo's equations."""
     n = len(layout.bodies)
     pos, vel = body_states(q, n), body_states(qd, n)
     out = np.zeros((n, 6))
     for c in layout.contacts:
-        f11, f22, f23 = c.creep.f11, c.creep.f22, c.creep.f23
+        f11, f22, f23 = c.creep.f11, c.creep.f22, (0.0 if simplified else c.creep.f23)
+        yaw_gravity = 0.0 if simplified else c.yaw_gravity_stiffness
         a, r0 = c.contact_semi_distance, c.rolling_radius
         y, yaw = pos[c.wheelset, 1], pos[c.wheelset, 5]
         y_rate, yaw_rate = vel[c.wheelset, 1], vel[c.wheelset, 5]
@@ -106,7 +113,7 @@ def wheel_rail_forces(layout: Layout, q: np.ndarray, qd: np.ndarray, speed: floa
         yaw_moment = (
             -2 * a * f11 * longitudinal_creepage
             + 2 * f23 * lateral_creepage
-            - c.yaw_gravity_stiffness * yaw  # the normal forces' yaw moment
+            - yaw_gravity * yaw  # the normal forces' yaw moment
             # the wheelset spins at V / r0 and rolls at roll_per_lateral * y'
             - c.spin_inertia * (speed / r0) * c.roll_per_lateral * y_rate
         )
@@ -140,6 +147,8 @@ class FiniteDifferenceBackend:
         ),
     }
 
+    simplified = False  # railmdo's wheel-rail equations (see SimplifiedWheelRailBackend)
+
     def __init__(self, step: float = 1e-4, scheme: str = "central") -> None:
         if scheme not in ("central", "forward"):
             raise ValueError(f"scheme: 'central' or 'forward' (got {scheme!r})")
@@ -166,7 +175,7 @@ class FiniteDifferenceBackend:
             return suspension_forces(layout, q, qd)
 
         def creep_at(speed):
-            return lambda q, qd: wheel_rail_forces(layout, q, qd, speed)
+            return lambda q, qd: wheel_rail_forces(layout, q, qd, speed, self.simplified)
 
         M = np.zeros((17, 17))
         for k, (body, coordinate) in enumerate(LATERAL_COORDINATES):
@@ -194,3 +203,14 @@ class FiniteDifferenceBackend:
             C_gyro=c_gyro,
             backend=self.name,
         )
+
+
+class SimplifiedWheelRailBackend(FiniteDifferenceBackend):
+    """The same engine with the simplified wheel-rail model (no spin creep, no gravitational
+    yaw stiffness): a *different model* of the vehicle on purpose. Its matrices differ from
+    railmdo's, so it fails the ``equivalent`` conformance level; its critical speed, mode and
+    frequency agree within the ``model`` level's tolerances, which it declares."""
+
+    name = "fd_simplified"
+    conformance_level = "model"
+    simplified = True
