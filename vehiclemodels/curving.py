@@ -422,6 +422,14 @@ class CurvingResult:
         (:func:`wheel_unloading`; 1 = no load left)."""
         return sliding_mean(wheel_unloading(self), self.distance).max(axis=0)
 
+    @cached_property
+    def safety(self):
+        """EN 14363 running-safety and track-loading quantities with their limits
+        (:class:`~railmdo.vehiclemodels.safety.SafetyResult`, default limits)."""
+        from railmdo.vehiclemodels.safety import curving_safety
+
+        return curving_safety(self)
+
     @property
     def within_domain(self) -> bool:
         """True when no wheel lifts or runs on its flange alone and the rails carry the

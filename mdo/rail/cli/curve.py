@@ -69,6 +69,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="file for the histories, its suffix giving the format (PNG when it has none; "
         "curve.png inside a folder)",
     )
+    cu.add_argument(
+        "--safety-plot",
+        type=Path,
+        default=None,
+        help="file for the EN 14363 running-safety panels (Sum Y, Y/Q, dQ/Q0 2 m means with "
+        "their limits; safety.png inside a folder)",
+    )
     cu.set_defaults(run=run)
 
 
@@ -121,6 +128,11 @@ def run(args: argparse.Namespace) -> int:
     nominal = nominal_vehicle(args)
     # every output is checked before the computation: nothing computed is lost to a bad path
     plot_path = None if args.plot is None else plot_file("--plot", args.plot, "curve.png")
+    safety_path = (
+        None
+        if args.safety_plot is None
+        else plot_file("--safety-plot", args.safety_plot, "safety.png")
+    )
     backend = get_backend(args.backend)
     result = curving_performance(vehicle, backend, case, speed)
     base = result if nominal == vehicle else curving_performance(nominal, backend, case, speed)
@@ -129,13 +141,20 @@ def run(args: argparse.Namespace) -> int:
         out = result.to_json_dict(base)
         out["nominal"] = nominal.name
         out["plot"] = None if plot_path is None else str(plot_path)
+        out["safety"] = result.safety.to_json_dict()
+        out["safety_plot"] = None if safety_path is None else str(safety_path)
         print(json.dumps(out, indent=2), flush=True)
     else:
         print(result.summary(), flush=True)
         if result.within_domain:
             print(f"C_p = {result.curving_index(base):.4f} against {nominal.name!r}", flush=True)
+        print(result.safety.summary(), flush=True)
     if plot_path is not None:
         write_output("--plot", plot_path, result.plot)
         if not args.json:
             print(f"plot: {plot_path}")
+    if safety_path is not None:
+        write_output("--safety-plot", safety_path, result.safety.plot)
+        if not args.json:
+            print(f"safety plot: {safety_path}")
     return 0
