@@ -49,14 +49,14 @@ def test_sum_y_is_the_sum_of_the_rails_lateral_forces_on_the_wheelset(run):
 
 def test_quasistatic_sum_y_carries_the_vehicles_unbalanced_centrifugal_force(run):
     """In the full curve the four wheelsets' quasi-static Sum Y add up to the vehicle's mass
-    times V^2/R cos(theta) - g sin(theta): within 1 % (the suspension's gravity-stiffness
-    and roll terms shift loads between wheelsets, not their sum; the rest is the 2 m means'
-    residual ripple and the car body's lateral offset within the curve)."""
+    times V^2/R cos(theta) - g sin(theta) (the track-plane equilibrium of the whole vehicle in
+    steady curving): within 2e-3 (measured 9e-4 on this 125 m curve, whose first metres still
+    hold the entry transient, and 6e-7 on the default 300 m)."""
     v, r, _ = run
     mass = sum(b.inertia.mass for b in build_layout(v).bodies)
     expected = mass * CASE.cant_deficiency_acceleration(25.0)
     total = r.safety.statistics["sum_y"][:, 1, 1].sum()
-    assert total == pytest.approx(expected, rel=0.01)
+    assert total == pytest.approx(expected, rel=2e-3)
     assert r.safety.values()["sum_y_ratio_max"] < 1.0
 
 
