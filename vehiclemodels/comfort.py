@@ -10,6 +10,12 @@ Weightings (data in ``data/comfort_weighting.toml``, with sources):
   ISO 2631-4, vertical, railway): the band-limited rational filters of ISO 8041.
 - ``none``: unweighted.
 
+Indices from acceleration PSDs of a stationary random response (:func:`comfort_indices`):
+ISO 2631-1:1997 weighted RMS (:func:`psd_rms`; Wd lateral, Wk vertical; checked against the
+standard's Table 3, :func:`iso2631_table`), the vibration total value, EN 12299's mean comfort
+index N_MV (:func:`n_mv`, EN 12299:2009's standard method, no longitudinal term) from the 95th
+percentiles of 5 s RMS values (:func:`rms_percentile_95`) and Sperling's Wz per direction.
+
 Bands: one-third-octave centres ``f_c = 10^(n/10)`` Hz (nominal 0.5, 0.63, ..., 80) with edges
 ``f_c 2^(-1/6)``, ``f_c 2^(1/6)``.
 """
@@ -154,13 +160,135 @@ def sperling_weighting(f: np.ndarray) -> np.ndarray:
     return 0.588 * np.sqrt(num / den)
 
 
-def sperling_wz(centres: np.ndarray, band_rms: np.ndarray) -> np.ndarray:
+#: Sperling's lateral frequency factor is this times the vertical one (Garg & Dukkipati 1984,
+#: sec. 11.3, as remembered: not re-read from the book).
+SPERLING_LATERAL_FACTOR = 1.25
+
+
+def sperling_wz(
+    centres: np.ndarray, band_rms: np.ndarray, direction: str = "vertical"
+) -> np.ndarray:
     """Sperling's ride index Wz from 1/3-octave band RMS accelerations (m/s^2).
 
     ``Wz = (sum_b (a_b B(f_b))^3)^(1/10)``, a_b = sqrt(2) x band RMS in cm/s^2 (the amplitude of
-    the sinusoid with that band's energy) and B Sperling's vertical frequency factor: the
-    sinusoid form of Sperling's index summed over bands, which keeps it independent of the
-    frequency resolution. An extra output, not validated against a published figure.
+    the sinusoid with that band's energy) and B Sperling's frequency factor, vertical or
+    lateral (:data:`SPERLING_LATERAL_FACTOR` times the vertical): the sinusoid form of
+    Sperling's index summed over bands, which keeps it independent of the frequency
+    resolution. An extra output, not validated against a published figure.
     """
+    if direction not in ("vertical", "lateral"):
+        raise ComfortError(f"direction: must be 'vertical' or 'lateral' (got {direction!r})")
+    factor = SPERLING_LATERAL_FACTOR if direction == "lateral" else 1.0
     amplitude = math.sqrt(2.0) * 100.0 * np.asarray(band_rms)
-    return np.sum((amplitude * sperling_weighting(centres)) ** 3, axis=-1) ** 0.1
+    return np.sum((amplitude * factor * sperling_weighting(centres)) ** 3, axis=-1) ** 0.1
+
+
+# ---------------------------------------------------------------------------------------------
+# ISO 2631-1:1997 and EN 12299 indices from acceleration PSDs
+
+
+def iso2631_table(name: str) -> tuple[np.ndarray, np.ndarray]:
+    """ISO 2631-1:1997 Table 3 for ``wk`` or ``wd``: nominal band centres (Hz) and the
+    weighting factors (dimensionless; the table's values / 1000). Source and one correction
+    in ``data/comfort_weighting.toml``."""
+    if name not in ("wk", "wd"):
+        raise ComfortError(f"table: ISO 2631-1 Table 3 is transcribed for wk and wd (got {name!r})")
+    t = _data()["iso2631_1_1997_table3"]
+    return np.array(t["frequencies_hz"], float), np.array(t[name], float) / 1000.0
+
+
+def psd_rms(f: np.ndarray, psd: np.ndarray, name: str = "none") -> np.ndarray:
+    """RMS of a one-sided PSD (per Hz) over the grid ``f`` (Hz, increasing) with the
+    weighting ``name`` applied, ``sqrt(int |W(f)|^2 S(f) df)`` (trapezoid), along the last
+    axis: the ISO 2631-1 frequency-weighted RMS a_w of a stationary random signal."""
+    f = np.asarray(f, float)
+    w2 = weighting(name, f) ** 2
+    return np.sqrt(np.clip(cumulative_integral(f, np.asarray(psd) * w2)[..., -1], 0.0, None))
+
+
+def rms_percentile_95(f: np.ndarray, weighted_psd: np.ndarray, duration: float = 5.0) -> np.ndarray:
+    """95th percentile of the RMS over ``duration`` s of a stationary Gaussian signal of
+    one-sided PSD ``weighted_psd`` (already weighted; per Hz), along the last axis.
+
+    The mean square over T has mean sigma^2 and, for T long against the correlation time,
+    variance ``(1/T) int S(f)^2 df`` (Parseval on the autocovariance; for band-limited white
+    noise of bandwidth B it is sigma^4 / (B T), the 2 B T degrees of freedom); taking it
+    Gaussian, P95 = sqrt(sigma^2 + 1.645 sqrt(var)). EN 12299 takes the 95th percentile of
+    5 s RMS values of a measured record; this is that statistic for the modelled process.
+    """
+    f = np.asarray(f, float)
+    s = np.asarray(weighted_psd, float)
+    ms = cumulative_integral(f, s)[..., -1]
+    var = cumulative_integral(f, s * s)[..., -1] / duration
+    return np.sqrt(np.clip(ms + 1.6448536269514722 * np.sqrt(var), 0.0, None))
+
+
+def vibration_total_value(
+    a_x: float | np.ndarray, a_y: float | np.ndarray, a_z: float | np.ndarray,
+    k: tuple[float, float, float] = (1.0, 1.0, 1.0),
+) -> np.ndarray:  # fmt: skip
+    """ISO 2631-1:1997 vibration total value ``a_v = sqrt(sum (k_i a_wi)^2)`` of the weighted
+    RMS accelerations (m/s^2) along x, y, z; ``k`` = 1, 1, 1 for comfort of a seated person at
+    the seat surface (sec. 8.2.3; 1.4, 1.4, 1 is the health assessment's, sec. 7.2.3; both
+    as remembered from the standard)."""
+    return np.sqrt(
+        (k[0] * np.asarray(a_x)) ** 2
+        + (k[1] * np.asarray(a_y)) ** 2
+        + (k[2] * np.asarray(a_z)) ** 2
+    )
+
+
+#: EN 12299 mean comfort scale (N_MV upper bounds of each class, as remembered).
+N_MV_SCALE = ((1.5, "very comfortable"), (2.5, "comfortable"), (3.5, "medium"),
+              (4.5, "uncomfortable"), (math.inf, "very uncomfortable"))  # fmt: skip
+
+
+def n_mv(a_y_p95_wd: float, a_z_p95_wb: float, a_x_p95_wd: float = 0.0) -> float:
+    """EN 12299 mean comfort index, standard (simplified) method at the floor:
+    ``N_MV = 6 sqrt((a_XP95^Wd)^2 + (a_YP95^Wd)^2 + (a_ZP95^Wb)^2)`` with the 95th percentiles
+    of 5 s RMS values of the Wd-weighted longitudinal and lateral and the Wb-weighted vertical
+    floor accelerations (m/s^2). The formula is EN 12299:2009's (the 2024 edition supersedes it;
+    its text was not available here); the models have no longitudinal motion, so ``a_x`` is
+    0 unless given."""
+    return float(6.0 * math.sqrt(a_x_p95_wd**2 + a_y_p95_wd**2 + a_z_p95_wb**2))
+
+
+def n_mv_class(value: float) -> str:
+    """The EN 12299 comfort class of an N_MV value (:data:`N_MV_SCALE`)."""
+    return next(label for bound, label in N_MV_SCALE if value < bound)
+
+
+def comfort_indices(
+    f: np.ndarray,
+    lateral_psd: np.ndarray,
+    vertical_psd: np.ndarray,
+    duration: float = 5.0,
+) -> dict[str, np.ndarray]:
+    """Comfort indices at floor points from unweighted acceleration PSDs (one-sided, per Hz,
+    (m/s^2)^2/Hz) on the grid ``f``, arrays (points, N) or (N,):
+
+    ``iso_lateral_rms`` (Wd), ``iso_vertical_rms`` (Wk), ``vibration_total_value`` (k = 1),
+    ``lateral_p95_wd``, ``vertical_p95_wb`` (:func:`rms_percentile_95`), ``n_mv``
+    (:func:`n_mv`, no longitudinal term), ``wz_lateral``, ``wz_vertical`` (Sperling, over the
+    1/3-octave bands whose centres lie in the grid's range; m/s^2 RMS as input)."""
+    f = np.asarray(f, float)
+    lat, vert = np.atleast_2d(lateral_psd), np.atleast_2d(vertical_psd)
+    a_y, a_z = psd_rms(f, lat, "wd"), psd_rms(f, vert, "wk")
+    p_y = rms_percentile_95(f, lat * weighting("wd", f) ** 2, duration)
+    p_z = rms_percentile_95(f, vert * weighting("wb", f) ** 2, duration)
+    centres, edges = third_octave_bands(f[0] * 2 ** (1 / 6), f[-1] * 2 ** (-1 / 6))
+    fine = np.unique(np.concatenate([f, edges.ravel()]))
+    bands = []
+    for psd in (lat, vert):
+        on_fine = np.stack([np.interp(fine, f, row) for row in psd])
+        bands.append(np.sqrt(np.clip(band_mean_squares(fine, on_fine, edges), 0, None)))
+    return {
+        "iso_lateral_rms": a_y,
+        "iso_vertical_rms": a_z,
+        "vibration_total_value": vibration_total_value(0.0, a_y, a_z),
+        "lateral_p95_wd": p_y,
+        "vertical_p95_wb": p_z,
+        "n_mv": 6.0 * np.sqrt(p_y**2 + p_z**2),
+        "wz_lateral": sperling_wz(centres, bands[0], "lateral"),
+        "wz_vertical": sperling_wz(centres, bands[1], "vertical"),
+    }
