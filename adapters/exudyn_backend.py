@@ -266,6 +266,14 @@ class ExudynBackend(BackendBase):
             backend=self.name,
         )
 
+    def lateral_roll_input(self, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
+        """The wheelsets' roll-input columns (17 x 4) of K and C (optional port method, used by
+        the lateral ride's cross-level input): the curving model's ``K_roll``, ``C_roll``."""
+        from railmdo.adapters.exudyn_curving import linear_part
+
+        part = linear_part(vehicle)
+        return part.K_roll, part.C_roll
+
     def vertical_matrices(self, vehicle: Vehicle, carbody=None):
         """The 36-DOF ride model (a ``VerticalMatrices``); ``carbody`` defaults to that of
         ``RideOptions()``. Engine code: :mod:`railmdo.adapters.exudyn_vertical`."""

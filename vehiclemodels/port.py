@@ -9,7 +9,12 @@ frozenset({Capability.LATERAL})`` and ``lateral_matrices`` is a complete backend
 
 The models in :mod:`railmdo.vehiclemodels` call only this protocol; engines live in
 :mod:`railmdo.adapters`. A backend builds a fresh engine session per call (or per worker
-process) and never shares one across processes. ``docs/backends.md`` is the full guide (units,
+process) and never shares one across processes. One optional method beyond the capabilities:
+``lateral_roll_input(vehicle) -> (K_roll, C_roll)``, the 17 x 4 columns of the wheelsets' roll
+coordinates in K and C (N/rad, N m/rad; per rad/s), through which the track's cross-level
+enters the primary suspension in the lateral ride (:mod:`railmdo.vehiclemodels.lateral_ride`;
+without it the cross-level enters through the wheel-rail contact alone, and the result says
+so). ``docs/backends.md`` is the full guide (units,
 signs, coordinate order, the conformance suite).
 """
 
