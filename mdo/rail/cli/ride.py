@@ -31,10 +31,13 @@ _OPTION_OF = {
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "ride",
-        help="vertical ride quality on a stochastic track (A_R)",
+        help="ride quality on a stochastic track (A_R; lateral ride and comfort)",
         description="Vertical ride quality (36-DOF linear model, frequency domain) of one "
-        "vehicle on a stochastic track. Exit status: 0 with a result, 1 when the model has no "
-        "stationary response (unstable or undamped), 2 for bad input.",
+        "vehicle on a stochastic track; with --direction lateral or both also the lateral ride "
+        "(17-DOF linear lateral model excited by alignment and cross-level) and, for both, the "
+        "comfort indices (ISO 2631-1, EN 12299 N_MV, Sperling). Exit status: 0 with a result, "
+        "1 when a model has no stationary response (unstable or undamped; the lateral model "
+        "above its critical speed: what was computed is printed first), 2 for bad input.",
     )
     add_vehicle_options(p)
     speed = p.add_mutually_exclusive_group()
@@ -62,6 +65,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=float,
         default=RideOptions.bending_frequency_hz,
         help="first free-free vertical bending frequency of the car body in Hz (default 8)",
+    )
+    p.add_argument(
+        "--direction",
+        choices=("vertical", "lateral", "both"),
+        default="vertical",
+        help="which ride model(s): vertical (A_R, the method's), lateral, or both with the "
+        "comfort indices (default vertical)",
     )
     add_backend_option(p)
     p.add_argument("--json", action="store_true", help="print a machine-readable result")
@@ -96,22 +106,62 @@ def _options(args: argparse.Namespace) -> RideOptions:
 
 def run(args: argparse.Namespace) -> int:
     from railmdo.adapters import get_backend
-    from railmdo.vehiclemodels.ride import ride_quality
+    from railmdo.vehiclemodels.lateral_ride import lateral_ride, ride_comfort
+    from railmdo.vehiclemodels.ride import RideAnalysisError, ride_quality
 
     options = _options(args)
+    if args.direction != "vertical" and options.spectrum.alignment is None:
+        raise CliError(
+            f"--track {args.track}: has no alignment spectrum; --direction {args.direction} "
+            "needs one (fra1-fra6, german-low, german-high)"
+        )
     # every output is checked before the computation: nothing computed is lost to a bad path
     plot_path = None if args.plot is None else plot_file("--plot", args.plot, "ride.png")
     vehicle = vehicle_from_args(args)  # validated before any model is built
-    result = ride_quality(vehicle, get_backend(args.backend), options)
+    backend = get_backend(args.backend)
+    vertical = lateral = comfort = None
+    lateral_error = ""
+    if args.direction in ("vertical", "both"):
+        vertical = ride_quality(vehicle, backend, options)
+    if args.direction in ("lateral", "both"):
+        try:
+            lateral = lateral_ride(vehicle, backend, options)
+        except RideAnalysisError as exc:
+            if vertical is None:
+                raise
+            lateral_error = str(exc)
+    if vertical is not None and lateral is not None:
+        comfort = ride_comfort(vertical, lateral)
     # the result first: a failing write afterwards loses nothing
     if args.json:
-        out = result.to_json_dict()
+        out = (
+            vertical.to_json_dict()
+            if vertical is not None
+            else {"vehicle": vehicle.name, "backend": lateral.backend, "track": lateral.track}
+        )
+        out["direction"] = args.direction
+        if args.direction != "vertical":
+            out["lateral"] = (
+                lateral.to_json_dict()
+                if lateral is not None
+                else {"stationary": False, "reason": lateral_error}
+            )
+        out["comfort"] = None if comfort is None else comfort.to_json_dict()
         out["plot"] = None if plot_path is None else str(plot_path)
         print(json.dumps(out, indent=2), flush=True)
     else:
-        print(result.summary(), flush=True)
+        for part in (vertical, lateral, comfort):
+            if part is not None:
+                print(part.summary(), flush=True)
+        if lateral_error:
+            print(f"lateral ride: {lateral_error}", flush=True)
     if plot_path is not None:
-        write_output("--plot", plot_path, result.plot)
+        write_output("--plot", plot_path, (vertical or lateral).plot)
+        if lateral is not None and vertical is not None:
+            lateral_path = plot_path.with_name(f"{plot_path.stem}_lateral{plot_path.suffix}")
+            write_output("--plot", lateral_path, lateral.plot)
+            if not args.json:
+                print(f"lateral plot: {lateral_path}")
         if not args.json:
             print(f"plot: {plot_path}")
-    return 0
+    return 1 if lateral_error else 0
