@@ -11,9 +11,9 @@ Weightings (data in ``data/comfort_weighting.toml``, with sources):
 - ``none``: unweighted.
 
 Indices from acceleration PSDs of a stationary random response (:func:`comfort_indices`):
-ISO 2631-1:1997 weighted RMS (:func:`psd_rms`; Wd lateral, Wk vertical; checked against the
-standard's Table 3, :func:`iso2631_table`), the vibration total value, EN 12299's mean comfort
-index N_MV (:func:`n_mv`, EN 12299:2009's standard method, no longitudinal term) from the 95th
+ISO 2631-1:1997 weighted RMS (:func:`psd_rms`; Wd lateral, Wk vertical; the filters are checked
+against the standard's Table 3 by the catalogue cases ``ride.iso2631_weighting.wk/wd``), the
+vibration total value, EN 12299's mean comfort index N_MV (:func:`n_mv`, EN 12299:2009's standard method, no longitudinal term) from the 95th
 percentiles of 5 s RMS values (:func:`rms_percentile_95`) and Sperling's Wz per direction.
 
 Bands: one-third-octave centres ``f_c = 10^(n/10)`` Hz (nominal 0.5, 0.63, ..., 80) with edges
@@ -185,16 +185,6 @@ def sperling_wz(
 
 # ---------------------------------------------------------------------------------------------
 # ISO 2631-1:1997 and EN 12299 indices from acceleration PSDs
-
-
-def iso2631_table(name: str) -> tuple[np.ndarray, np.ndarray]:
-    """ISO 2631-1:1997 Table 3 for ``wk`` or ``wd``: nominal band centres (Hz) and the
-    weighting factors (dimensionless; the table's values / 1000). Source and one correction
-    in ``data/comfort_weighting.toml``."""
-    if name not in ("wk", "wd"):
-        raise ComfortError(f"table: ISO 2631-1 Table 3 is transcribed for wk and wd (got {name!r})")
-    t = _data()["iso2631_1_1997_table3"]
-    return np.array(t["frequencies_hz"], float), np.array(t[name], float) / 1000.0
 
 
 def psd_rms(f: np.ndarray, psd: np.ndarray, name: str = "none") -> np.ndarray:

@@ -1,6 +1,6 @@
-"""ISO 2631-1:1997 weightings against the standard's table, and the comfort indices (ISO
-weighted RMS, vibration total value, EN 12299 N_MV, Sperling per direction) on signals whose
-answers are known."""
+"""The comfort indices (ISO 2631-1 weighted RMS, vibration total value, EN 12299 N_MV,
+Sperling per direction) on signals whose answers are known. (Wk and Wd against ISO 2631-1:1997
+Table 3: the catalogue cases ride.iso2631_weighting.wk/wd, tests/validation.)"""
 
 import math
 
@@ -10,7 +10,6 @@ from railmdo.vehiclemodels.comfort import (
     SPERLING_LATERAL_FACTOR,
     ComfortError,
     comfort_indices,
-    iso2631_table,
     n_mv,
     n_mv_class,
     psd_rms,
@@ -19,22 +18,6 @@ from railmdo.vehiclemodels.comfort import (
     vibration_total_value,
     weighting,
 )
-
-
-@pytest.mark.parametrize("name", ["wk", "wd"])
-def test_weightings_match_iso2631_table_3_within_half_a_percent(name):
-    """The ISO 8041 rational filters (comfort.weighting) against ISO 2631-1:1997 Table 3 at
-    its 30 nominal frequencies 0.1-80 Hz (the table is given at the nominal centres: at the
-    exact centres 10^(n/10) Wk differs by up to 1.8 %). Measured: Wk 0.28 %, Wd 0.33 %."""
-    f, table = iso2631_table(name)
-    assert len(f) == 30
-    err = weighting(name, f) / table - 1.0
-    assert np.abs(err).max() < 0.005, f[np.abs(err).argmax()]
-
-
-def test_table_is_only_transcribed_for_wk_and_wd():
-    with pytest.raises(ComfortError, match="wk and wd"):
-        iso2631_table("wb")
 
 
 def test_weighted_rms_of_a_flat_and_a_narrow_band():
