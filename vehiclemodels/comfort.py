@@ -13,8 +13,9 @@ Weightings (data in ``data/comfort_weighting.toml``, with sources):
 Indices from acceleration PSDs of a stationary random response (:func:`comfort_indices`):
 ISO 2631-1:1997 weighted RMS (:func:`psd_rms`; Wd lateral, Wk vertical; the filters are checked
 against the standard's Table 3 by the catalogue cases ``ride.iso2631_weighting.wk/wd``), the
-vibration total value, EN 12299's mean comfort index N_MV (:func:`n_mv`, EN 12299:2009's standard method, no longitudinal term) from the 95th
-percentiles of 5 s RMS values (:func:`rms_percentile_95`) and Sperling's Wz per direction.
+vibration total value, EN 12299's mean comfort index N_MV (:func:`n_mv`, EN 12299:2009's
+standard method, no longitudinal term) from the 95th percentiles of 5 s RMS values
+(:func:`rms_percentile_95`) and Sperling's Wz per direction.
 
 Bands: one-third-octave centres ``f_c = 10^(n/10)`` Hz (nominal 0.5, 0.63, ..., 80) with edges
 ``f_c 2^(-1/6)``, ``f_c 2^(1/6)``.
