@@ -209,7 +209,7 @@ class Family:
 PLANNED: dict[str, Capability] = {}
 
 #: Report order of the known families; others follow by name.
-ORDER = ("stability", "contact", "contact_geometry", "ride", "curving", "mdo")
+ORDER = ("stability", "contact", "contact_geometry", "ride", "curving", "safety", "comfort", "mdo")
 
 #: Modules of this package that are machinery, not families.
 _MACHINERY = {"catalogue", "result", "runner", "report"}
