@@ -80,7 +80,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=Path,
         default=None,
         help="write the ride figure here, its suffix giving the format (PNG when it has none; "
-        "ride.png inside a folder)",
+        "ride.png inside a folder); with --direction both the lateral figure goes beside it "
+        "as NAME_lateral.SUFFIX",
     )
     p.set_defaults(run=run)
 
