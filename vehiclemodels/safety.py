@@ -179,6 +179,9 @@ class SafetyResult:
     means: dict[str, list[np.ndarray]] = field(repr=False)
     filtered: bool = True
     notes: tuple[str, ...] = ()
+    #: Why the run lies outside the curving model's domain (a wheel lifts, ...): its safety
+    #: values then describe a state the model cannot, and the JSON gives none.
+    domain_violations: tuple[str, ...] = ()
 
     # --- assessment values ------------------------------------------------------------
 
@@ -270,6 +273,12 @@ class SafetyResult:
             f"{v['q_qst_max_n'] / 1e3:.1f} kN (lim {lim.q_qst / 1e3:g})",
         ]
         lines += [f"  note: {n}" for n in self.notes]
+        if self.domain_violations:
+            lines = [
+                "running safety: OUTSIDE THE CURVING MODEL'S DOMAIN ("
+                + "; ".join(self.domain_violations)
+                + "): no safety values are given"
+            ]
         return "\n".join(lines)
 
     def to_json_dict(self) -> dict[str, Any]:
@@ -288,13 +297,16 @@ class SafetyResult:
                 ]
                 for j, sec in enumerate(SECTIONS)
             }
+        outside = bool(self.domain_violations)
         return {
-            "values": {k: num(x) for k, x in self.values().items()},
+            "within_domain": not outside,
+            "domain_violations": list(self.domain_violations),
+            "values": {k: None if outside else num(x) for k, x in self.values().items()},
             "limits": self.limit_values(),
             "sum_y_limit_n": [float(x) for x in self.sum_y_limit],
             "alpha": self.limits.alpha,
             "filtered_20hz": self.filtered,
-            "statistics": stats,
+            "statistics": None if outside else stats,
             "notes": list(self.notes),
         }
 
@@ -463,8 +475,12 @@ def evaluate_safety(
 
 def curving_safety(result: Any, limits: SafetyLimits | None = None) -> SafetyResult:
     """EN 14363 quantities of a :class:`~railmdo.vehiclemodels.curving.CurvingResult`."""
+    from dataclasses import replace
+
+    from railmdo.vehiclemodels.curving import domain_violations
+
     x = result.wheelset_x or (0.0,) * (result.lateral_force.shape[1] // 2)
-    return evaluate_safety(
+    out = evaluate_safety(
         result.time,
         result.speed,
         x,
@@ -473,3 +489,4 @@ def curving_safety(result: Any, limits: SafetyLimits | None = None) -> SafetyRes
         result.case,
         limits,
     )
+    return replace(out, domain_violations=tuple(domain_violations(result)))

@@ -68,3 +68,15 @@ def test_backends_agree_on_the_safety_values(run):
     a, b = ex.safety.values(), ref.safety.values()
     for key in a:
         assert a[key] == pytest.approx(b[key], rel=0.02), key
+
+
+def test_outside_the_domain_the_safety_answer_is_the_event():
+    """R 600 m without cant at 60 m/s: inner wheels lift; the lifted wheel's Y/Q (Q at 1 N)
+    is no safety value: the JSON gives none and the summary names the event."""
+    r = curving_performance(
+        load_vehicle("he_mcphee_2005"), get_backend("exudyn"), CurveCase(cant=0.0), 60.0
+    )
+    d = r.safety.to_json_dict()
+    assert not d["within_domain"] and " lifts at s = " in d["domain_violations"][0]
+    assert all(v is None for v in d["values"].values()) and d["statistics"] is None
+    assert "OUTSIDE THE CURVING MODEL'S DOMAIN" in r.safety.summary()
