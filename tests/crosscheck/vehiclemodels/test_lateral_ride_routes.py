@@ -55,3 +55,15 @@ def test_above_the_critical_speed_there_is_no_answer(vehicle):
     mode grows at 2.3 1/s at 100 m/s): no stationary response, no number."""
     with pytest.raises(RideAnalysisError, match="above its linear critical speed"):
         lateral_ride(vehicle, get_backend("reference"), RideOptions(speed=100.0))
+
+
+def test_a_track_without_alignment_is_refused_before_any_model(vehicle, tmp_path):
+    from railmdo.vehiclemodels.ride import RideInputError
+
+    psd = tmp_path / "t.csv"
+    psd.write_text(
+        "wavenumber_rad_per_m,vertical_m2_per_rad_per_m,cross_level_m2_per_rad_per_m\n"
+        "0.1,1e-6,1e-7\n1,1e-8,1e-9\n"
+    )
+    with pytest.raises(RideInputError, match="no alignment spectrum"):
+        lateral_ride(vehicle, get_backend("reference"), RideOptions(track=str(psd)))

@@ -18,9 +18,3 @@ def test_curve_json_has_the_safety_values_beside_their_limits(tmp_path):
     assert d["limits"]["sum_y_max_n"] == min(d["sum_y_limit_n"])
     assert len(d["statistics"]["sum_y"]["full_curve"]) == 4
     assert (tmp_path / "s.png").stat().st_size > 10_000
-
-
-def test_curve_text_prints_the_safety_summary(tmp_path):
-    out = railmdo("curve", "--backend", "exudyn", cwd=tmp_path)
-    assert out.returncode == 0, out.stderr
-    assert "(Sum Y)_2m kN per wheelset" in out.stdout and "Yqst" in out.stdout

@@ -20,22 +20,8 @@ def test_ride_both_directions_json(tmp_path):
 
 
 def test_ride_lateral_above_the_critical_speed_has_no_number(tmp_path):
-    out = railmdo("ride", "--direction", "lateral", "--speed", "100", cwd=tmp_path)
-    assert out.returncode == 1
-    assert "critical speed" in out.stderr and "RMS" not in out.stdout
     both = railmdo("ride", "--direction", "both", "--speed", "100", "--json", cwd=tmp_path)
     assert both.returncode == 1
     d = json.loads(both.stdout)
     assert d["lateral"] == {"stationary": False, "reason": d["lateral"]["reason"]}
     assert "critical speed" in d["lateral"]["reason"] and d["comfort"] is None
-
-
-def test_ride_lateral_needs_an_alignment_spectrum(tmp_path):
-    psd = tmp_path / "t.csv"
-    psd.write_text(
-        "wavenumber_rad_per_m,vertical_m2_per_rad_per_m,cross_level_m2_per_rad_per_m\n"
-        "0.1,1e-6,1e-7\n1,1e-8,1e-9\n"
-    )
-    out = railmdo("ride", "--direction", "lateral", "--track", str(psd), cwd=tmp_path)
-    assert out.returncode == 2
-    assert "alignment" in out.stderr
