@@ -411,7 +411,15 @@ def lateral_ride(
     require(backend, Capability.LATERAL)
     matrices = backend.lateral_matrices(vehicle)
     roll = getattr(backend, "lateral_roll_input", None)
-    roll_input = None if roll is None else roll(vehicle)
+    roll_input = None if roll is None else tuple(np.asarray(a, float) for a in roll(vehicle))
+    if roll_input is not None and (
+        len(roll_input) != 2
+        or any(a.shape != (17, 4) or not np.all(np.isfinite(a)) for a in roll_input)
+    ):
+        raise RideAnalysisError(
+            f"backend {backend.name!r}: lateral_roll_input must return two finite 17 x 4 "
+            "arrays (K_roll, C_roll)"
+        )
     return analyse_lateral(matrices, vehicle, options, roll_input, point_height)
 
 

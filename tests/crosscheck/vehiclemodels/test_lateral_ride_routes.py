@@ -67,3 +67,32 @@ def test_a_track_without_alignment_is_refused_before_any_model(vehicle, tmp_path
     )
     with pytest.raises(RideInputError, match="no alignment spectrum"):
         lateral_ride(vehicle, get_backend("reference"), RideOptions(track=str(psd)))
+
+
+def test_a_backend_without_roll_input_says_so_and_a_bad_one_is_named(vehicle):
+    """Without ``lateral_roll_input`` the cross-level reaches the model through the contact
+    only (a note says so, and the lateral response changes); a malformed answer is refused
+    naming the backend."""
+    from railmdo.vehiclemodels.port import Capability
+
+    ref = get_backend("reference")
+
+    class Plain:
+        name = "plain"
+        capabilities = frozenset({Capability.LATERAL})
+
+        def lateral_matrices(self, v):
+            return ref.lateral_matrices(v)
+
+    class Bad(Plain):
+        name = "bad"
+
+        def lateral_roll_input(self, v):
+            return np.zeros((17, 3)), np.zeros((17, 4))
+
+    full = lateral_ride(vehicle, ref, OPTIONS)
+    plain = lateral_ride(vehicle, Plain(), OPTIONS)
+    assert "contact only" in plain.notes[0] and not full.notes
+    assert not np.allclose(plain.rms["none"], full.rms["none"], rtol=1e-3)
+    with pytest.raises(RideAnalysisError, match="'bad': lateral_roll_input"):
+        lateral_ride(vehicle, Bad(), OPTIONS)
