@@ -9,6 +9,7 @@ import pytest
 from railmdo.adapters import get_backend
 from railmdo.mdo.rail.validation.comfort import lateral_time_domain
 from railmdo.vehiclemodels.lateral_ride import lateral_ride
+from railmdo.vehiclemodels.layout import wheelset_x
 from railmdo.vehiclemodels.ride import RideAnalysisError, RideOptions
 from railmdo.vehiclemodels.vehicle import load_vehicle
 
@@ -96,3 +97,24 @@ def test_a_backend_without_roll_input_says_so_and_a_bad_one_is_named(vehicle):
     assert not np.allclose(plain.rms["none"], full.rms["none"], rtol=1e-3)
     with pytest.raises(RideAnalysisError, match="'bad': lateral_roll_input"):
         lateral_ride(vehicle, Bad(), OPTIONS)
+
+
+def test_at_long_wavelengths_the_vehicle_follows_the_alignment(vehicle):
+    """Quasi-static limit (f = 1e-3 Hz at 40 m/s, a 40 km wavelength): a track moved sideways
+    carries the vehicle with it (the creep forces vanish only for zero relative motion), so
+    every point's displacement per unit alignment (at the leading wheelset) tends to that of
+    the track under it, exp(-i omega (x_lead - x) / V), and the working spaces to 0; a wrong
+    sign or a missing term in the alignment forcing breaks it. Measured 2.2e-6 at 1e-3 Hz and
+    2.2e-4 at 1e-2 Hz: the inertia's omega^2 (tolerance 1e-5)."""
+    from railmdo.vehiclemodels.lateral_ride import output_map, track_forces
+
+    backend = get_backend("reference")
+    m = backend.lateral_matrices(vehicle)
+    omega = np.array([2 * np.pi * 1e-3])
+    forces = track_forces(m, vehicle, 40.0, omega, backend.lateral_roll_input(vehicle))
+    z = m.stiffness(40.0) - omega[0] ** 2 * m.M + 1j * omega[0] * m.damping(40.0)
+    q = np.linalg.solve(z, forces[0, 0])
+    out, xs = output_map(vehicle)
+    track_under = np.exp(-1j * omega[0] * (wheelset_x(vehicle)[0] - xs) / 40.0)
+    np.testing.assert_allclose(out[:3] @ q, track_under, atol=1e-5)
+    np.testing.assert_allclose(out[3:] @ q, 0.0, atol=1e-5)
