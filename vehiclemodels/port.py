@@ -14,8 +14,8 @@ process) and never shares one across processes. One optional method beyond the c
 coordinates in K and C (N/rad, N m/rad; per rad/s), through which the track's cross-level
 enters the primary suspension in the lateral ride (:mod:`railmdo.vehiclemodels.lateral_ride`;
 without it the cross-level enters through the wheel-rail contact alone, and the result says
-so). ``docs/backends.md`` is the full guide (units,
-signs, coordinate order, the conformance suite).
+so). ``docs/backends.md`` is the full guide (units, signs, coordinate order, the conformance
+suite).
 """
 
 from __future__ import annotations
