@@ -16,8 +16,9 @@ model by ``F = (K_creep + i omega C_wr) r`` with ``r`` the track's part of e, pl
 cross-level, the tilt of the rails' normal forces ``-W theta`` on each wheelset's y (W its load
 on the rails) and the wheelsets' roll through the primary suspension, ``-(K_roll + i omega
 C_roll) theta`` (the backend's optional ``lateral_roll_input``; the curving model's roll-input
-columns). Left out: the gyroscopic moment of the wheelset's spin with the cross-level's roll
-rate (the model's C_gyro covers the roll that follows the wheelset's lateral shift only).
+columns), and the gyroscopic yaw moment of the spinning wheelset rolling with its rails,
+``-V (I_y / r0) theta'`` (the model's C_gyro per unit roll: it covers the roll that follows the
+wheelset's lateral shift, ``sigma e``).
 
 Alignment and cross-level are uncorrelated (as vertical profile and cross-level in the vertical
 model); each wheelset sees them delayed by its distance behind the leading one over V. The
@@ -285,6 +286,10 @@ def track_forces(
         theta = 1.0 / (2.0 * contact.contact_semi_distance)
         f_c = d_y * (-contact.rolling_radius * theta)
         f_c[:, iy] -= contact.axle_load * theta  # the rails' normal forces tilt with the track
+        # the spinning wheelset rolls with its rails: the gyroscopic yaw moment of that roll
+        # rate, the model's own C_gyro per unit roll (its entry is I_y sigma / r0 per y')
+        gyro = V * matrices.C_gyro[ipsi, iy] / contact.roll_per_lateral
+        f_c[:, ipsi] -= gyro * 1j * omega * theta
         if roll_input is not None:
             k_roll, c_roll = roll_input
             f_c -= theta * (k_roll[:, w][None, :] + 1j * omega[:, None] * c_roll[:, w][None, :])

@@ -105,6 +105,8 @@ def lateral_time_domain(vehicle, backend, options, seed=1, df=0.05, dt=1e-3):
         forces += np.outer(e_y, k_wr[:, iy]) + np.outer(de_y, c_wr[:, iy])
         forces += np.outer(e_psi, k_wr[:, ipsi]) + np.outer(de_psi, c_wr[:, ipsi])
         forces[:, iy] -= contact.axle_load * theta
+        spin = contact.spin_inertia / r0  # the gyroscopic moment of the roll with the rails
+        forces[:, ipsi] -= V * spin * dtheta
         forces -= np.outer(theta, k_roll[:, w]) + np.outer(dtheta, c_roll[:, w])
     minv = np.linalg.inv(M)
     a = np.block([[np.zeros((17, 17)), np.eye(17)], [-minv @ K, -minv @ C]])
@@ -188,7 +190,7 @@ def _cases() -> tuple[Case, ...]:
             "working spaces (m)",
             inputs={"preset": "he_mcphee_2005"},
             expected=Near(time_domain_rms, rel=0.05, route="lsim"),
-            justification="measured 1.04 % for any seed (no cross terms in the realization): "
+            justification="measured 1.02 % for any seed (no cross terms in the realization): "
             "the time route's 0.05 Hz rectangle rule and its 1 kHz input interpolation",
             compute=frequency_domain_rms,
             capability=LATERAL,

@@ -22,7 +22,7 @@ def vehicle():
 
 
 def test_frequency_response_matches_a_time_domain_integration_within_5_percent(vehicle):
-    """Measured: within 1.04 % for every seed (the realization has no cross terms, so its
+    """Measured: within 1.02 % for every seed (the realization has no cross terms, so its
     period's mean square is deterministic); what differs is the time route's df = 0.05 Hz
     rectangle rule (largest at the 0.5 Hz end, on the working spaces) and its input's linear
     interpolation at 1 kHz."""
