@@ -510,7 +510,23 @@ def ride_comfort(vertical: RideResult, lateral: LateralRideResult) -> RideComfor
     )
 
 
+def comfort_values(
+    vehicle: Vehicle, backend: Backend, options: RideOptions | None = None
+) -> dict[str, float]:
+    """Every comfort output of one design as plain named floats (what a study criterion or
+    constraint reads): :meth:`RideComfort.values` (``n_mv``, ``iso_lateral_rms``, ...) and
+    :meth:`LateralRideResult.values` (``lateral_rms_wd_max``, ...), from the vertical and the
+    lateral ride at ``options``. Raises :class:`RideAnalysisError` above the critical speed
+    (a study records it as the design's failure)."""
+    from railmdo.vehiclemodels.ride import ride_quality
+
+    vertical = ride_quality(vehicle, backend, options)
+    lateral = lateral_ride(vehicle, backend, options)
+    return {**ride_comfort(vertical, lateral).values(), **lateral.values()}
+
+
 __all__ = [
+    "comfort_values",
     "LateralRideResult",
     "POINT_LABELS",
     "RideComfort",

@@ -118,3 +118,17 @@ def test_at_long_wavelengths_the_vehicle_follows_the_alignment(vehicle):
     track_under = np.exp(-1j * omega[0] * (wheelset_x(vehicle)[0] - xs) / 40.0)
     np.testing.assert_allclose(out[:3] @ q, track_under, atol=1e-5)
     np.testing.assert_allclose(out[3:] @ q, 0.0, atol=1e-5)
+
+
+def test_comfort_values_are_plain_named_floats(vehicle):
+    from railmdo.vehiclemodels.lateral_ride import comfort_values
+
+    v = comfort_values(vehicle, get_backend("reference"), RideOptions())
+    assert {"n_mv", "iso_lateral_rms", "iso_vertical_rms", "wz_lateral", "wz_vertical"} <= set(v)
+    assert {"lateral_rms_wd_max", "lateral_working_space_rms_max"} <= set(v)
+    assert all(isinstance(x, float) for x in v.values())
+    # the default vehicle at 40 m/s on FRA 6 is in EN 12299's class "comfortable" (N_MV
+    # 1.5-2.5): measured 2.03
+    assert 1.5 < v["n_mv"] < 2.5
+    with pytest.raises(RideAnalysisError, match="critical speed"):
+        comfort_values(vehicle, get_backend("reference"), RideOptions(speed=100.0))
