@@ -591,12 +591,14 @@ class CurvingResult:
             data[label] = self.q[:, i]
         return pd.DataFrame(data)
 
-    def plot(self, path: str | Path | None = None):
-        """Angles of attack, L/V, wheelset lateral displacements and body offsets against
-        distance, with the transition marked; written to ``path`` (PNG) if given."""
+    def plot(self, path: str | Path | None = None, title: str | None = None):
+        """Angles of attack, L/V (outer/inner wheels), wheelset lateral displacements with the
+        flangeway clearance and body offsets over a curvature and cant panel, against
+        distance, the transition marked; written to ``path`` (PNG) if given; ``title`` names
+        the design shown (e.g. ``"nominal"``, ``"best w1-1-2"``)."""
         from railmdo.vehiclemodels.plots import curving_figure
 
-        return curving_figure(self, path)
+        return curving_figure(self, path, title)
 
 
 class CurvingArgumentError(CurvingInputError, TypeError):

@@ -483,6 +483,7 @@ class RideResult:
     carbody: FlexibleCarbody = field(repr=False)
     section_labels: tuple[str, ...] = SECTION_LABELS
     working_space_labels: tuple[str, ...] = WORKING_SPACE_LABELS
+    bogie_x: tuple[float, ...] = ()  # m, the bogie pivots front to rear (names the sections)
 
     @cached_property
     def modes(self) -> list[dict[str, Any]]:
@@ -625,12 +626,12 @@ class RideResult:
                     )
         return pd.DataFrame(rows)
 
-    def plot(self, path: str | Path | None = None):
-        """Acceleration PSDs with the weighting overlaid, the band RMS chart and the mode
-        table; written to ``path`` (PNG) if given."""
+    def plot(self, path: str | Path | None = None, title: str | None = None):
+        """Weighted acceleration PSDs, the band RMS chart and the mode table, sections named
+        by position; written to ``path`` (PNG) if given; ``title`` names the design shown."""
         from railmdo.vehiclemodels.plots import ride_figure
 
-        return ride_figure(self, path)
+        return ride_figure(self, path, title)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -717,6 +718,10 @@ def analyse_vertical(
         eigenvectors=model.vectors[: matrices.M.shape[0]],
         mass_matrix=matrices.M,
         carbody=carbody,
+        bogie_x=(
+            vehicle.geometry.bogie_pivot_semi_spacing,
+            -vehicle.geometry.bogie_pivot_semi_spacing,
+        ),
     )
 
 

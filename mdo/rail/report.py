@@ -365,10 +365,11 @@ def plot_curving(details: dict, folder: Path) -> Path | None:
     ax_a.legend(fontsize=8)
     fig.suptitle("curving: nominal and best designs on the study's curve case")
     paths = _save(fig, folder / "curving.png")
+    from railmdo.vehiclemodels.plots import file_stem
     for name, r in shown:  # the model's own time-history figure, if it offers one
         if callable(getattr(r, "plot", None)):
             try:
-                r.plot(folder / f"curving_history_{name}.png")
+                r.plot(folder / f"curving_history_{file_stem(name)}.png", title=name)
             except Exception:  # noqa: BLE001, S110 - an optional extra figure
                 pass
     return paths

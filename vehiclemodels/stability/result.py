@@ -226,11 +226,12 @@ class StabilityResult:
 
         return pd.DataFrame(self.table())
 
-    def plot(self, path: str | Path | None = None):
-        """Root locus and damping ratio versus speed; written to ``path`` (PNG) if given.
-
-        Only oscillating branches are drawn (positive imaginary part at some speed).
+    def plot(self, path: str | Path | None = None, title: str | None = None):
+        """Root locus (with a zoom near the imaginary axis), damping ratio versus speed (m/s
+        and km/h) with the critical crossing marked, and the critical mode's shape (body
+        participation); written to ``path`` if given (the suffix picks the format); ``title``
+        names the design shown (e.g. ``"nominal"``). Only oscillating branches are drawn.
         """
         from railmdo.vehiclemodels.plots import stability_figure
 
-        return stability_figure(self, path)
+        return stability_figure(self, path, title)
