@@ -260,3 +260,128 @@ def case(case_id: str) -> Case:
         if c.id == case_id:
             return c
     raise KeyError(f"no validation case {case_id!r}")
+
+
+# -- a family's cases as data ----------------------------------------------------------------
+#: The fields a case entry of a ``<family>.cases.toml`` file may hold.
+_ENTRY_KEYS = {
+    "id",
+    "title",
+    "source",
+    "quantity",
+    "inputs",
+    "expected",
+    "justification",
+    "compute",
+    "capability",
+    "slow",
+    "rows",
+    "params",
+}
+
+
+def _value(value: Any, namespace: Mapping[str, Any], where: str) -> Any:
+    """An input or expected value of a case file: TOML arrays as tuples (as the Python tables
+    had them); ``"$NAME"`` or ``"$NAME[key]"`` names a constant of the family's module (where
+    it is documented and shared with the functions)."""
+    if isinstance(value, list):
+        return tuple(_value(v, namespace, where) for v in value)
+    if isinstance(value, dict):
+        return {k: _value(v, namespace, where) for k, v in value.items()}
+    if isinstance(value, str) and value.startswith("$"):
+        name, _, key = value[1:].partition("[")
+        if name not in namespace:
+            raise ValueError(f"{where}: no constant {name!r} in the family's module")
+        return namespace[name][key.rstrip("]")] if key else namespace[name]
+    return value
+
+
+def _merge(template: Mapping[str, Any], row: Mapping[str, Any]) -> dict[str, Any]:
+    """A template entry with one of its rows laid over it (``inputs``, ``expected`` and
+    ``params`` merged key by key, the rest replaced)."""
+    out = {k: v for k, v in template.items() if k != "rows"}
+    for key, value in row.items():
+        if key in ("inputs", "expected", "params"):
+            out[key] = {**out.get(key, {}), **value}
+        else:
+            out[key] = value
+    return out
+
+
+def _format(entry: dict[str, Any]) -> dict[str, Any]:
+    """Fill the ``{name}`` fields of a templated entry's text from its inputs and params."""
+    names = {**entry.get("inputs", {}), **entry.get("params", {})}
+    out = dict(entry)
+    for key in ("id", "title", "source", "quantity", "justification"):
+        if key in out:
+            out[key] = out[key].format(**names)
+    out["expected"] = {
+        k: v.format(**names) if k in ("route", "trend", "rule_text") else v
+        for k, v in out["expected"].items()
+    }
+    return out
+
+
+def _function(namespace: Mapping[str, Any], name: str, where: str) -> Callable[..., Any]:
+    value = namespace.get(name)
+    if not callable(value):
+        raise ValueError(f"{where}: no function {name!r} in the family's module")
+    return value
+
+
+def _expected(spec: Mapping[str, Any], namespace: Mapping[str, Any], where: str) -> Near | Trend:
+    """``{value = ..., rel, abs, route}`` or ``{function = "name", rel, abs, route}`` (a second
+    route) as :class:`Near`; ``{trend = "...", rule = "name", rule_text = "..."}`` as
+    :class:`Trend`."""
+    if "trend" in spec:
+        rule = _function(namespace, spec["rule"], where)
+        return Trend(spec["trend"], rule, spec["rule_text"])
+    if "function" in spec:
+        value = _function(namespace, spec["function"], where)
+    else:
+        value = _value(spec["value"], namespace, where)
+    return Near(
+        value, rel=spec.get("rel", 0.0), abs=spec.get("abs", 0.0), route=spec.get("route", "")
+    )
+
+
+def load_cases(family: str, namespace: Mapping[str, Any]) -> tuple[Case, ...]:
+    """The cases of ``<family>.cases.toml`` (beside this module), functions named in it
+    (``compute``, a second route's ``function``, a trend's ``rule``) taken from ``namespace``
+    (the family module's ``globals()``).
+
+    Each ``[[case]]`` table is one case with the fields of :class:`Case` (``capability`` by its
+    value, e.g. ``"lateral"``; ``expected`` as described in :func:`_expected`), or a template
+    with ``rows``: one case per row, the row's ``inputs``, ``expected`` and ``params`` laid over
+    the template's and ``{name}`` in its text filled from them (``"x.conicity_{conicity:g}"``).
+    """
+    from importlib.resources import files
+
+    import tomllib
+
+    text = files(__package__).joinpath(f"{family}.cases.toml").read_text(encoding="utf-8")
+    out: list[Case] = []
+    for n, template in enumerate(tomllib.loads(text).get("case", [])):
+        where = f"{family}.cases.toml, case {n + 1} ({template.get('id', '?')})"
+        unknown = sorted(set(template) - _ENTRY_KEYS)
+        if unknown:
+            raise ValueError(f"{where}: unknown field {unknown[0]!r}")
+        rows = template.get("rows")
+        entries = [template] if rows is None else [_format(_merge(template, r)) for r in rows]
+        for entry in entries:
+            capability = entry.get("capability")
+            out.append(
+                Case(
+                    id=entry["id"],
+                    title=entry["title"],
+                    source=entry["source"],
+                    quantity=entry["quantity"],
+                    inputs=_value(entry.get("inputs", {}), namespace, where),
+                    expected=_expected(entry["expected"], namespace, where),
+                    justification=entry["justification"],
+                    compute=_function(namespace, entry["compute"], where),
+                    capability=None if capability is None else Capability(capability),
+                    slow=entry.get("slow", False),
+                )
+            )
+    return tuple(out)

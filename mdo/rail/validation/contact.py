@@ -7,7 +7,7 @@ import math
 from typing import Any
 
 import numpy as np
-from railmdo.mdo.rail.validation.catalogue import Case, Family, Measurement, Near
+from railmdo.mdo.rail.validation.catalogue import Family, Measurement, load_cases
 from railmdo.vehiclemodels.vehicle import GRAVITY, load_vehicle
 
 
@@ -84,131 +84,6 @@ def wheel_loads(backend: Any, preset: str) -> np.ndarray:
     return static_wheel_loads(load_vehicle(preset)).ravel()
 
 
-def _cases() -> tuple[Case, ...]:
-    out: list[Case] = []
-    for theta, m, n in ((45, 1.926, 0.604), (60, 1.486, 0.717), (90, 1.0, 1.0)):
-        out.append(
-            Case(
-                id=f"contact.hertz_mn.theta_{theta}",
-                title=f"Hertz coefficients m, n at theta = {theta} deg",
-                source="Hertz coefficient table; theory: Johnson 1985, Contact Mechanics, ch. 4 "
-                "(m, n from the complete elliptic integrals)",
-                quantity="m, n (-)",
-                inputs={"theta_deg": theta},
-                expected=Near((m, n), abs=2e-3),
-                justification="the table gives 3 decimals; the elliptic-integral solution is "
-                "exact, so the table's rounding (and interpolation in older tables) is the limit",
-                compute=hertz_coefficients,
-            )
-        )
-    for a, b, c in (
-        (1.0, 1.0, (4.12, 3.67, 1.47)),
-        (0.5, 1.0, (3.62, 3.01, 0.929)),
-        (1.0, 0.5, (5.10, 4.90, 2.62)),
-    ):
-        label = "a/b = 1" if a == b else (f"a/b = {a / b:g}" if a < b else f"b/a = {b / a:g}")
-        out.append(
-            Case(
-                id=f"contact.kalker_node.{label.replace(' = ', '_').replace('/', '')}",
-                title=f"Kalker creep coefficients at a table node ({label}, nu = 0.25)",
-                source="Kalker 1990, Three-dimensional elastic bodies in rolling contact, "
-                "App. E, Table E.3",
-                quantity="C11, C22, C23 (-)",
-                inputs={"a": a, "b": b},
-                expected=Near(c),
-                justification="at a node the interpolation must return the tabulated digits",
-                compute=kalker_node,
-            )
-        )
-    ratio = (2 ** (2 / 3), 2 ** (2 / 3), 2.0)
-    out.append(
-        Case(
-            id="contact.load_scaling.formula",
-            title="load scaling of the creep coefficients (CreepCoefficients.at_load)",
-            source="Hertz: a, b ~ N^(1/3), so f11, f22 ~ N^(2/3) and f23 ~ N (Kalker 1990, "
-            "f11 = G ab C11, f23 = G (ab)^1.5 C23)",
-            quantity="f11, f22, f23 ratios on doubling the wheel load (-)",
-            inputs={"preset": "manchester"},
-            expected=Near(ratio, rel=1e-3),
-            justification="an identity; 0.1 % leaves room for a table-interpolating implementation",
-            compute=load_scaling_formula,
-        )
-    )
-    out.append(
-        Case(
-            id="contact.load_scaling.hertz_route",
-            title="load scaling of the creep coefficients recomputed through Hertz and Kalker",
-            source="as above; here the ellipse is recomputed at twice every mass",
-            quantity="f11, f22, f23 ratios on doubling the wheel load (-)",
-            inputs={"preset": "manchester"},
-            expected=Near(ratio, rel=1e-3),
-            justification="a/b does not change with the load, so the Kalker C stay the same: "
-            "an identity to round-off; 0.1 % as for the formula",
-            compute=load_scaling_hertz,
-        )
-    )
-    for beta, value, tol, why in (
-        (0.001, 0.001, 1e-6, "beta - beta^2/3 differs from beta by 3e-7"),
-        (1.0, 0.7037, 1e-4, "the published value is rounded to 4 decimals (exact 0.703704)"),
-        (3.0, 1.0, 1e-6, "the cubic reaches 1 exactly at beta = 3"),
-        (10.0, 1.0, 1e-6, "saturated: exactly 1"),
-    ):
-        out.append(
-            Case(
-                id=f"contact.saturation.beta_{beta:g}",
-                title=f"Shen-Hedrick-Elkins saturation at beta = {beta:g}",
-                source="Shen, Hedrick & Elkins 1983 (8th IAVSD Symposium): "
-                "F/(mu N) = beta - beta^2/3 + beta^3/27 for beta <= 3, else 1",
-                quantity="|F_sat| / (mu N) (-)",
-                inputs={"beta": beta},
-                expected=Near(value, abs=tol),
-                justification=why,
-                compute=saturated_force,
-            )
-        )
-    out.append(
-        Case(
-            id="contact.saturation.continuity",
-            title="the saturation law is continuous where the cubic meets 1 (beta = 3)",
-            source="Shen, Hedrick & Elkins 1983: the cubic and its slope reach 1 and 0 at 3",
-            quantity="jump of F/(mu N) across beta = 3 +- 1e-9 (-)",
-            inputs={"beta": 3.0},
-            expected=Near(0.0, abs=1e-8),
-            justification="the slope is 0 at beta = 3, so a 2e-9 step changes F by ~1e-18",
-            compute=saturation_jump,
-        )
-    )
-    for preset in ("manchester", "he_mcphee_2005"):
-        out.append(
-            Case(
-                id=f"contact.static_wheel_loads.sum.{preset}",
-                title=f"static wheel loads sum to the vehicle weight ({preset})",
-                source="statics of the symmetric vehicle (lever rule)",
-                quantity="sum of the 8 wheel loads / (M g) (-)",
-                inputs={"preset": preset},
-                expected=Near(1.0, rel=1e-12),
-                justification="an identity: round-off only",
-                compute=wheel_loads_sum_ratio,
-            )
-        )
-    out.append(
-        Case(
-            id="contact.static_wheel_loads.manchester",
-            title="Manchester Vehicle 1: static wheel load",
-            source="Iwnicki 1998 (Manchester Benchmarks) masses; 54.55 kN per wheel: "
-            "M g / 8; ADAMS/Rail and UM models quote 54.4 and 55.0 kN on wheelset 1 "
-            "(Sresakoolchai & Puttasrijaru, doi:10.1007/s42452-026-08531-2, Table 1)",
-            quantity="static vertical load of each wheel (N)",
-            inputs={"preset": "manchester"},
-            expected=Near(54.55e3, rel=5e-3),
-            justification="0.5 %: the published 54.55 kN is rounded and g "
-            "differs between sources (9.81 vs 9.807)",
-            compute=wheel_loads,
-        )
-    )
-    return tuple(out)
-
-
 def figures(results, backend) -> dict[str, Any]:
     """``contact``: Hertz m, n against theta with the tabulated points, the saturation curve
     with its points, the Kalker table with the checked nodes."""
@@ -272,6 +147,6 @@ def figures(results, backend) -> dict[str, Any]:
 FAMILY = Family(
     name="contact",
     title="Wheel-rail contact laws and static loads",
-    cases=_cases(),
+    cases=load_cases("contact", globals()),
     figures=figures,
 )

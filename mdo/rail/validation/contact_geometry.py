@@ -7,13 +7,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from railmdo.mdo.rail.validation.catalogue import Case, Family, Measurement, Near, Trend
+from railmdo.mdo.rail.validation.catalogue import Family, Measurement, load_cases
 
-ANNEX_E = (
-    "EN 15302:2008+A1:2010 Annex E reference results (tan gamma_e against amplitude), "
-    "tolerance Annex F; as transcribed (MIT) in criogenox/B_ECC-Equivalent-Conicity-Calculation "
-    "data/ben_E{n}.dat"
-)
 #: Annex D wheels (left, right) and nominal radii (left, right, m) of the Annex E cases, on
 #: rail A. The public tables count y toward the wheel they call right and delta_r = r_R - r_L:
 #: mirrored into railmdo's frame (y and delta_r toward the left wheel) their "left 918 mm" wheel
@@ -139,119 +134,6 @@ def within_annex_f(got: Any, case: str) -> list[str]:
     return out
 
 
-def _rule(case: str):
-    return lambda got, **inputs: within_annex_f(got, case)
-
-
-def _cases() -> tuple[Case, ...]:
-    out: list[Case] = [
-        Case(
-            id="contact_geometry.s1002.check_value",
-            title="S1002 wheel profile at its field-side end, F(60 mm)",
-            source="S1002 piecewise definition (EN 13715 / UIC 510-2), section A: "
-            "F = 1.364323640 - 0.066666667 S; check value -2.63568 mm",
-            quantity="F(60 mm) (mm)",
-            inputs={"s": 60.0},
-            expected=Near(-2.63568, abs=1e-5),
-            justification="the check value is given to 5 decimals",
-            compute=s1002_value,
-        ),
-        Case(
-            id="contact_geometry.s1002.flange_tip",
-            title="S1002 flange height at the flange tip (S = -55 mm)",
-            source="S1002 definition: section G, F = 16 + sqrt(12^2 - (S + 55)^2): 28 mm at -55",
-            quantity="F(-55 mm) (mm)",
-            inputs={"s": -55.0},
-            expected=Near(28.0, abs=1e-9),
-            justification="exact in the definition (round-off only)",
-            compute=s1002_value,
-        ),
-        Case(
-            id="contact_geometry.s1002.section_joins",
-            title="S1002 sections join continuously",
-            source="S1002 definition; the published 9-10 digit coefficients leave 1.18e-4 mm at "
-            "the D/C bound (S = -35 mm)",
-            quantity="largest jump between neighbouring sections (mm)",
-            inputs={},
-            expected=Near(0.0, abs=1.2e-4),
-            justification="the coefficients' rounding, not the code, sets this: every other "
-            "join is below 4e-5 mm",
-            compute=s1002_largest_join,
-        ),
-    ]
-    for lam in (0.05, 0.2):
-        out.append(
-            Case(
-                id=f"contact_geometry.cone.lambda_{lam:g}",
-                title=f"a cone of conicity {lam:g} has equivalent conicity {lam:g}",
-                source="Klingel's formula (EN 15302 Annex B): exact for delta_r = 2 lambda y",
-                quantity="tan gamma_e at 1, 3, 5, 8 mm (-)",
-                inputs={"conicity": lam},
-                expected=Near(lam, rel=1e-9),
-                justification="an identity: S(y) is exact for a linear delta_r; quadrature only",
-                compute=cone_conicity,
-            )
-        )
-    for i in range(1, 10):
-        case = f"E{i}"
-        out.append(
-            Case(
-                id=f"contact_geometry.en15302.{case}",
-                title=f"EN 15302 Annex E case {case}: equivalent conicity from the reference "
-                "delta_r",
-                source=ANNEX_E.format(n=i) + "; delta_r from data/dr_ce_" + case + ".dat",
-                quantity="tan gamma_e at the reference amplitudes 1.0-7.5 mm that fit (-)",
-                inputs={"case": case},
-                expected=Trend(
-                    "within the Annex F tolerance of the reference at every amplitude",
-                    _rule(case),
-                    "|got - ref| <= min(0.05, 0.5 ref) + 0.0005 at every amplitude",
-                ),
-                justification="Annex F's tolerance; 0.0005 for the reference's 3 decimals",
-                compute=annex_e_from_delta_r,
-            )
-        )
-    for case in ("E1", "E2", "E4", "E9"):
-        left, right, r_left, r_right = ANNEX_D_PAIRS[case]
-        out.append(
-            Case(
-                id=f"contact_geometry.annex_d.{case}",
-                title=f"contact search on the Annex D profiles (wheels {left} / {right} on "
-                f"rail A), equivalent conicity as Annex E case {case}",
-                source=ANNEX_E.format(n=case[1])
-                + f"; profiles: criogenox/A_WRCC (MIT) RUIC519{left}.dat, RUIC519{right}.dat, "
-                "SUIC519A.dat",
-                quantity="tan gamma_e at 1.0-6.0 mm (-)",
-                inputs={"case": case},
-                expected=Trend(
-                    "within the Annex F tolerance of the reference at every amplitude",
-                    _rule(case),
-                    "|got - ref| <= min(0.05, 0.5 ref) + 0.0005 at 1.0-6.0 mm",
-                ),
-                justification="Annex F's tolerance (it covers measurement and calculation "
-                "differences); the flange back distance of Annex E (1360 mm here) is assumed. "
-                "E3 and the unequal-radius E5-E8 leave it at some amplitudes and are not cases "
-                "(docs/physics.md gives where)",
-                compute=annex_e_from_profiles,
-            )
-        )
-    out.append(
-        Case(
-            id="contact_geometry.s1002_60e1.1_40",
-            title="S1002 / 60E1 1:40, gauge 1435 mm, flange back 1360 mm: conicity at 3 mm",
-            source="EN 15302 Annex E case E1 (Annex D wheel A / rail A, the S1002 / UIC60 1:40 "
-            "family on 1435.16 mm): 0.188 at 3 mm",
-            quantity="tan gamma_e at 3 mm (-)",
-            inputs={"inclination": 1 / 40},
-            expected=Near(0.188, abs=0.05),
-            justification="a plausibility check: the Annex D profiles are not S1002 and 60E1 "
-            "(wheel A's radius differs from S1002's by up to 0.52 mm); Annex F's 0.05",
-            compute=s1002_60e1_conicity,
-        )
-    )
-    return tuple(out)
-
-
 def figures(results, backend) -> dict[str, Any]:
     """``contact_geometry``: the nine Annex E conicity curves with their tolerance bands, and
     delta_r of the contact search on the Annex D profiles against the reference."""
@@ -301,6 +183,6 @@ def figures(results, backend) -> dict[str, Any]:
 FAMILY = Family(
     name="contact_geometry",
     title="Wheel and rail profiles: contact geometry and EN 15302 equivalent conicity",
-    cases=_cases(),
+    cases=load_cases("contact_geometry", globals()),
     figures=figures,
 )

@@ -24,12 +24,10 @@ from typing import Any
 
 import numpy as np
 from railmdo.mdo.rail.validation.catalogue import (
-    Case,
     CaseFailure,
     Family,
     Measurement,
-    Near,
-    Trend,
+    load_cases,
     strictly_decreasing,
 )
 from railmdo.mdo.rail.validation.stability import other_route
@@ -46,22 +44,19 @@ from railmdo.vehiclemodels.curving import (
     evaluate_history,
 )
 from railmdo.vehiclemodels.curving_model import WHEELSET_DOFS, CurvingOptions
-from railmdo.vehiclemodels.port import Backend, Capability, CurvingHistory
+from railmdo.vehiclemodels.port import Backend, CurvingHistory
 from railmdo.vehiclemodels.track import CANT_BASE, CurveCase
 from railmdo.vehiclemodels.vehicle import GRAVITY, load_vehicle
 from railmdo.vehiclemodels.wheelrail import nadal_limit
 
-CURVING = Capability.CURVING
 #: The vehicle of the model cases.
 PRESET = "he_mcphee_2005"
 #: The cross-route case: short (the reference route integrates the default 500 m case in
 #: 15-25 s, this one in about 9 s; Exudyn in about 0.15 s either way), entry transient included.
 SHORT = {"tangent": 15.0, "transition": 30.0, "curve_length": 45.0, "radius": 600.0, "cant": 0.10}
-SHORT_SPEED = 30.0
 #: A case long enough for the transients to die out before the curve ends: over the last
 #: second every angle of attack and L/V varies by less than 2e-4 of its value (Exudyn, 25 m/s).
 STEADY = {"tangent": 15.0, "transition": 30.0, "curve_length": 300.0, "radius": 600.0, "cant": 0.10}
-STEADY_SPEED = 25.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -420,352 +415,7 @@ def other_route_indices(
 
 
 # ---------------------------------------------------------------------------------------------
-# the catalogue
-
-
-_INDICES = "angle of attack of wheelsets 1-4 (mrad) and L/V of the 8 wheels (-)"
-
-
-def _cases() -> tuple[Case, ...]:
-    out: list[Case] = []
-    for preset in ("manchester", PRESET):
-        out.append(
-            Case(
-                id=f"curving.tangent_wheel_loads.sum.{preset}",
-                title=f"curving model: wheel loads on tangent track sum to the weight ({preset})",
-                source="statics: on level tangent track the rails carry the weight M g",
-                quantity="sum of the curving model's 8 wheel loads at t = 0 / (M g) (-)",
-                inputs={"preset": preset},
-                expected=Near(1.0, rel=1e-12),
-                justification="an identity of the load-transfer law at zero cant and "
-                "curvature: round-off only",
-                compute=total_tangent_wheel_load_ratio,
-            )
-        )
-        out.append(
-            Case(
-                id=f"curving.tangent_wheel_loads.equal.{preset}",
-                title=f"curving model: equal wheel loads on tangent track ({preset})",
-                source="statics of the symmetric vehicle with its CoGs centred: M g / 8 per wheel",
-                quantity="each of the 8 wheel loads at t = 0 / (M g / 8) (-)",
-                inputs={"preset": preset},
-                expected=Near(1.0, rel=1e-12),
-                justification="the layout is symmetric left-right and front-rear: round-off",
-                compute=tangent_wheel_loads_ratio,
-            )
-        )
-    balanced = {"preset": PRESET, "radius": 600.0, "cant": 0.10}
-    out.append(
-        Case(
-            id="curving.balanced_speed.net_lateral_force",
-            title="at the balanced speed the rails' net lateral force is about zero per vehicle "
-            "and per bogie (R 600 m, cant 0.10 m, 19.8 m/s)",
-            source="statics of steady curving: at V^2/R = g tan(theta) the cant carries the "
-            "centripetal force (quasi-static solution of the curving equations, reference "
-            "linear part)",
-            quantity="net track-plane rail force on the vehicle, bogie 1, bogie 2 / (M V^2/R) (-)",
-            inputs=balanced,
-            expected=Near(0.0, abs=5e-3),
-            justification="per vehicle zero to round-off; per bogie the car body's reaction "
-            "to the secondary yaw couples of the two bogies (yawed +-L/R against it) is an "
-            "equal and opposite lateral force at the pivots (measured 0.24 %): 0.5 % admits it "
-            "and fails a cant or centripetal term off by 1 %",
-            compute=balanced_net_lateral,
-        )
-    )
-    out.append(
-        Case(
-            id="curving.balanced_speed.steering_couple",
-            title="at the balanced speed a bogie's leading wheelset is pushed out, its trailing "
-            "one in (not zero per wheelset)",
-            source="steering of a bogie in a curve: the yaw couple that turns it comes from "
-            "opposite lateral rail forces on its two wheelsets (Wickens 2003)",
-            quantity="track-plane rail force on each wheelset / (M V^2/R) (-), +y outward",
-            inputs=balanced,
-            expected=Trend(
-                "leading wheelsets pushed outward, trailing inward",
-                balanced_steering,
-                "F_lead > 0.01, F_trail < -0.01 for both bogies",
-            ),
-            justification="a trend: 1 % of M V^2/R is well below the forces measured "
-            "(2.5 % and 15 %) and well above round-off",
-            compute=balanced_wheelset_lateral,
-        )
-    )
-    out.append(
-        Case(
-            id="curving.balanced_speed.load_difference",
-            title="at the balanced speed the mean left/right wheel load difference is the "
-            "wheelsets' own outward shift alone",
-            source="statics of each wheelset in roll about the rail-level centre: no "
-            "unbalanced acceleration, so the suspension's moments cancel over the wheelsets; "
-            "each wheelset's load P acts at its offset y from the rails' centre, "
-            "(Q_L - Q_R) / (P / 2) = 2 y / a",
-            quantity="mean of (Q_left - Q_right) / mean Q over the wheelsets (-)",
-            inputs=balanced,
-            expected=Near(balanced_shift_load_difference, abs=1e-9, route="mean 2 y_rel / a"),
-            justification="the primaries' steering forces are equal and opposite on a bogie's "
-            "two wheelsets and the bodies' track-plane forces vanish: their moments cancel in "
-            "the mean to round-off (measured 2e-15); the shift term is 0.7-1.6 % of Q",
-            compute=balanced_load_difference,
-        )
-    )
-    for preset in ("manchester", PRESET):
-        out.append(
-            Case(
-                id=f"curving.cant.balanced_secondary.{preset}",
-                title=f"at the balanced speed the secondary carries no lateral load ({preset})",
-                source="statics in the track plane: m (V^2/R cos(theta) - g sin(theta)) = 0 for "
-                "every body at balance",
-                quantity="steady lateral deflection of the four secondary springs, car body "
-                "relative to bogie (mm), R 600 m, cant 0.10 m, 19.8 m/s",
-                inputs={"preset": preset, "radius": 600.0, "cant": 0.10},
-                expected=Near(0.0, abs=0.5),
-                justification="the issue's limit: what is left is the car body's reaction to "
-                "the bogies' yaw couples (measured 0.17-0.22 mm); before gravity was put in "
-                "the track plane it was 31 mm with the bump stops engaged",
-                compute=secondary_deflections,
-            )
-        )
-    for speed, regime in ((25.0, "deficiency"), (12.0, "excess")):
-        inputs = {"preset": "manchester", "radius": 600.0, "cant": 0.10, "speed": speed}
-        out.append(
-            Case(
-                id=f"curving.cant.secondary_deflection.{regime}",
-                title=f"with cant {regime} the secondary deflects by the car body's "
-                "track-plane force over its lateral stiffness",
-                source="statics of the car body along the track plane",
-                quantity=f"mean steady secondary deflection, car body relative to bogie (mm, "
-                f"+ outward), Manchester, R 600 m, cant 0.10 m, {speed:g} m/s",
-                inputs=inputs,
-                expected=Near(secondary_hand_formula, rel=0.02, route="m_c a / (4 k_sy)"),
-                justification="the issue's tolerance; the shared equations hold it to the "
-                "quasi-static solver's residual (the bogies' yaw couples cancel in the mean), "
-                "and the sign is that of V^2/R cos(theta) - g sin(theta)",
-                compute=mean_secondary_deflection,
-            )
-        )
-    for radius, cant, speed in ((600.0, 0.10, 25.0), (1200.0, 0.15, 40.0)):
-        inputs = {"preset": PRESET, "radius": radius, "cant": cant, "speed": speed}
-        tag = f"R{radius:g}_{speed:g}"
-        out.append(
-            Case(
-                id=f"curving.above_balance.lateral_force.{tag}",
-                title=f"above balance the vehicle's lateral force follows the cant deficiency "
-                f"(R {radius:g} m, cant {cant:g} m, {speed:g} m/s)",
-                source="VALIDATION.md: lateral force per vehicle ~ M (V^2/R - g h/s), s = 1.5 m",
-                quantity="the vehicle's net track-plane force on the rails in steady curving (N)",
-                inputs=inputs,
-                expected=Near(cant_deficiency_force, rel=0.03, route="M (V^2/R - g h/s)"),
-                justification="3 % as in VALIDATION.md: the formula takes cos(theta) = 1 and "
-                "the horizontal plane for the track plane, which it differs from by 0.6 % "
-                "(R 600 m) and 1.9 % (R 1200 m); the exact form is the next case",
-                compute=vehicle_lateral_force,
-            )
-        )
-        out.append(
-            Case(
-                id=f"curving.above_balance.track_plane_force.{tag}",
-                title=f"above balance the vehicle's lateral force is M times the track-plane "
-                f"unbalanced acceleration (R {radius:g} m, {speed:g} m/s)",
-                source="statics of steady curving in the track plane: "
-                "M (V^2/R cos(theta) - g sin(theta)), sin(theta) = h / 1.5 m",
-                quantity="the vehicle's net track-plane force on the rails in steady curving (N)",
-                inputs=inputs,
-                expected=Near(
-                    track_plane_unbalanced_force, rel=1e-9, route="M (V^2/R cos - g sin)"
-                ),
-                justification="the suspension's forces are internal and the wheel loads carry "
-                "the track-normal part exactly: an identity of the quasi-static solution "
-                "(solved to 1e-9 of a wheel load; measured 6e-14)",
-                compute=vehicle_lateral_force,
-            )
-        )
-    steady = {"preset": PRESET, "case": STEADY, "speed": STEADY_SPEED}
-    out.append(
-        Case(
-            id="curving.steady_state_vs_quasi_static",
-            title="the simulated state at the end of a long curve is the quasi-static steady "
-            "curving solution (R 600 m, cant 0.10 m, 25 m/s, 300 m of curve)",
-            source="steady curving: every time derivative zero but the spin rates, solved as "
-            "nonlinear equations (CurvingModel.quasi_static, SciPy root)",
-            quantity=f"{_INDICES} at the end of the curve",
-            inputs=steady,
-            expected=Near(quasi_static_state, rel=1e-3, route="quasi-static solution"),
-            justification="0.1 % as in issue 9; after 300 m of curve the transients have "
-            "decayed below 2e-4 (the run must report steady state), while a wrong "
-            "centrifugal, cant or suspension term shifts the steady state by percents. "
-            "Slow on the reference route (about 17 s; Exudyn 0.2 s)",
-            compute=end_state,
-            capability=CURVING,
-            slow=True,
-        )
-    )
-    short = {"preset": PRESET, "case": SHORT, "speed": SHORT_SPEED}
-    out.append(
-        Case(
-            id="curving.tangent_approach_at_rest",
-            title="on the tangent before the transition the vehicle runs at rest: each wheel's "
-            "L/V is the cone slope less the cone's spin creep force (short case)",
-            source="linear wheel-rail geometry: a centred wheelset of conical wheels on "
-            "knife-edge rails, no lateral or longitudinal creep, has Y/Q = lambda - mu "
-            "s(beta0) beta0 on each wheel, beta0 = f23 sin(atan lambda) / (r0 mu Q) (Kalker's "
-            "spin-lateral coefficient, Shen-Hedrick-Elkins saturation)",
-            quantity="L/V of the 8 wheels at every sample before the leading wheelset reaches "
-            "the transition (-)",
-            inputs=short,
-            expected=Near(cone_slope, rel=1e-9, route="hand formula"),
-            justification="nothing has acted yet: the state is exactly zero (the spin forces "
-            "of the two wheels cancel) and Y/Q is the hand formula to round-off; a route "
-            "that reports a moved state there fails",
-            compute=approach_lv,
-            capability=CURVING,
-        )
-    )
-    for values, rel, why in (
-        (
-            "peak",
-            0.03,
-            "3 % as in issue 9: the peaks are those of 2 m sliding means through the entry "
-            "transient, where Exudyn's fixed 10 ms implicit step is accurate to about 1-2 % "
-            "against the adaptive reference (docs/physics.md step study)",
-        ),
-        (
-            "steady",
-            0.01,
-            "1 % as in issue 9: the end values are settling towards the same steady state; "
-            "the two integrators differ by their step errors on the decaying transient",
-        ),
-    ):
-        out.append(
-            Case(
-                id=f"curving.{values}_vs_other_route",
-                title=f"{'peak' if values == 'peak' else 'end'} angles of attack and L/V "
-                f"against the independent backend (short case, R 600 m, {SHORT_SPEED:g} m/s)",
-                source="the same curve on the other route: the reference backend (SciPy LSODA, "
-                "rtol 1e-6) for Exudyn (implicit generalized-alpha), Exudyn for the reference",
-                quantity=f"{values} {_INDICES}",
-                inputs={**short, "values": values},
-                expected=Near(other_route_indices, rel=rel, route="other backend"),
-                justification=why,
-                compute=route_indices,
-                capability=CURVING,
-            )
-        )
-    trend = {"preset": PRESET, "cant": 0.10, "speed": 25.0}
-    out.append(
-        Case(
-            id="curving.trend.primary_yaw_stiffness",
-            title="a softer primary yaw stiffness lowers the leading wheelset's angle of attack",
-            source="Wickens 2003 (steering of bogies in curves: a lower primary yaw stiffness "
-            "lets the wheelsets take a more radial position)",
-            quantity="|steady angle of attack| of wheelset 1 (mrad), k1x x 1, 0.6, 0.3, "
-            "R 600 m, 25 m/s",
-            inputs={**trend, "factors": (1.0, 0.6, 0.3), "radius": 600.0},
-            expected=Trend(
-                "falls as the primary yaw stiffness falls",
-                falls_with_factor,
-                "|AoA_1|(k_i) > |AoA_1|(k_i+1) for each softer step",
-            ),
-            justification="a trend of quasi-static solutions exact to 1e-9 of a wheel load, "
-            "far below the steps",
-            compute=leading_angle_of_attack_vs_primary_yaw,
-        )
-    )
-    out.append(
-        Case(
-            id="curving.trend.primary_vertical_stiffness",
-            title="the primary vertical stiffness moves load between the leading wheelset's wheels",
-            source="wheelset roll equilibrium: the load difference is the moment about the "
-            "rail-level centre of the primary's forces; a stiffer primary in roll makes the "
-            "bogie frame roll less against the wheelsets, so that the frame's and car body's "
-            "centres of gravity shift less outward (the roll-flexibility share of load transfer)",
-            quantity="steady Q_left - Q_right of wheelset 1 (kN), k1z x 0.5, 1, 2, R 600 m, "
-            "cant 0.10 m, 25 m/s (0.39 m/s^2 unbalanced)",
-            inputs={**trend, "factors": (0.5, 1.0, 2.0), "radius": 600.0},
-            expected=Trend(
-                "falls as the primary vertical stiffness rises",
-                load_split_moves_with_primary,
-                "dQ(k_i) > dQ(k_i+1) for each stiffer step, by > 1 % from 0.5 to 2",
-            ),
-            justification="a trend of quasi-static solutions exact to 1e-9 of a wheel load; "
-            "measured 9.24, 9.07, 8.99 kN (3 %), far above the tolerance; the mass-transfer "
-            "formula gives 8.23 kN whatever k1z",
-            compute=leading_load_difference_vs_primary_vertical,
-        )
-    )
-    out.append(
-        Case(
-            id="curving.trend.radius",
-            title="a tighter radius raises the leading wheelset's angle of attack",
-            source="curving geometry: a wheelset's angle of attack grows with the curvature "
-            "(about b / R for a rigid bogie)",
-            quantity="|steady angle of attack| of wheelset 1 (mrad), R 1200, 600, 400 m, "
-            "cant 0.10 m, 25 m/s",
-            inputs={**trend, "radii": (1200.0, 600.0, 400.0)},
-            expected=Trend(
-                "rises as the radius falls",
-                falls_with_radius,
-                "|AoA_1|(R_i+1) > |AoA_1|(R_i) for R_i > R_i+1",
-            ),
-            justification="a trend of quasi-static solutions exact to 1e-9 of a wheel load",
-            compute=leading_angle_of_attack_vs_radius,
-        )
-    )
-    out.append(
-        Case(
-            id="curving.trend.leading_outer_wheel",
-            title="well above balance the leading outer wheel carries the largest L/V "
-            "(R 400 m, cant 0.10 m, 25 m/s)",
-            source="curving of bogie vehicles: the leading wheelset flanges on the outer rail",
-            quantity="steady L/V of the 8 wheels (-)",
-            inputs={"preset": PRESET, "radius": 400.0, "cant": 0.10, "speed": 25.0},
-            expected=Trend(
-                "largest on wheelset 1, left (outer)",
-                leading_outer_largest,
-                "argmax L/V = wheelset1.left",
-            ),
-            justification="a trend; at 0.9 m/s^2 unbalanced the margin is clear (0.459 "
-            "against 0.399 on wheelset 3's inner wheel). On the default case (0.39 m/s^2) "
-            "the leading inner wheel's L/V is above the outer one's (docs/physics.md), so that "
-            "case is not asserted",
-            compute=steady_lv,
-        )
-    )
-    out.append(
-        Case(
-            id="curving.nadal_limit.70deg_mu0.3",
-            title="Nadal's flange-climbing limit for a 70 deg flange and mu = 0.3",
-            source="Nadal 1908: (Y/Q)_lim = (tan d - mu) / (1 + mu tan d); 1.3416 at d = 70 deg, "
-            "mu = 0.3",
-            quantity="(Y/Q)_lim (-)",
-            inputs={"flange_angle_deg": 70.0, "friction": 0.3},
-            expected=Near(1.3416, abs=5e-5),
-            justification="the value is given to 4 decimals (exact 1.341640): half a unit "
-            "of the last digit",
-            compute=nadal,
-        )
-    )
-    displacements = (0.02, 0.025, 0.03, 0.0325, 0.05, -0.03, -0.0475)
-    out.append(
-        Case(
-            id="curving.bump_stop_table.manchester",
-            title="lateral bump stop: the Manchester force table, odd in the displacement",
-            source="Manchester Benchmarks vehicle 1 bump stop (data/manchester_vehicle1.toml): "
-            "0 below 25 mm clearance, 600 N at 30 mm, linear between table points",
-            quantity="bump-stop force at +20, 25, 30, 32.5, 50, -30, -47.5 mm (N)",
-            inputs={"preset": "manchester", "displacements": displacements},
-            expected=Near(bump_stop_table, rel=1e-9, abs=1e-6, route="table, np.interp"),
-            justification="the model's hinge sum and linear interpolation are the same "
-            "piecewise-linear function: round-off only",
-            compute=bump_stop_forces,
-        )
-    )
-    return tuple(out)
-
-
-# ---------------------------------------------------------------------------------------------
-# the figure
+# the figure (the cases are data: curving.cases.toml)
 
 
 def figures(results, backend) -> dict[str, Any]:
@@ -851,6 +501,6 @@ FAMILY = Family(
     name="curving",
     title="Curving: the 21-DOF nonlinear model against statics, steady curving and the other "
     "backend",
-    cases=_cases(),
+    cases=load_cases("curving", globals()),
     figures=figures,
 )

@@ -7,7 +7,12 @@ from typing import Any
 
 import numpy as np
 from railmdo.mdo import sellar
-from railmdo.mdo.rail.validation.catalogue import Case, CaseFailure, Family, Measurement, Near
+from railmdo.mdo.rail.validation.catalogue import (
+    CaseFailure,
+    Family,
+    Measurement,
+    load_cases,
+)
 
 #: The compared optimum: objective, design and first coupling.
 KEYS = ("f", "z1", "z2", "x", "y1")
@@ -44,24 +49,6 @@ def sellar_optimum(backend: Any, formulation: str) -> Measurement:
         raise CaseFailure(f"best design infeasible: {result.best.outputs}")
     values = {**result.best.design, **result.best.outputs}
     return Measurement(tuple(values[k] for k in KEYS), {"result": result})
-
-
-def _cases() -> tuple[Case, ...]:
-    return tuple(
-        Case(
-            id=f"mdo.sellar.{name}",
-            title=f"Sellar problem by {label} with SQP",
-            source="Sellar, Batill & Renaud 1996 (AIAA 96-0714): f = 3.18339 at "
-            "z = (1.9776, 0), x = 0, y1 = 3.16",
-            quantity="f, z1, z2, x, y1 at the optimum (-)",
-            inputs={"formulation": name},
-            expected=Near(tuple(sellar.OPTIMUM[k] for k in KEYS), abs=1e-4),
-            justification="the published optimum has 5-6 significant digits; SLSQP converges "
-            "to 1e-6 on the active constraint y1 >= 3.16",
-            compute=sellar_optimum,
-        )
-        for name, label in (("all_in_one", "All-in-One"), ("idf", "IDF"))
-    )
 
 
 def figures(results, backend) -> dict[str, Any]:
@@ -107,6 +94,6 @@ def figures(results, backend) -> dict[str, Any]:
 FAMILY = Family(
     name="mdo",
     title="The generic MDO core (Sellar)",
-    cases=_cases(),
+    cases=load_cases("mdo", globals()),
     figures=figures,
 )

@@ -14,14 +14,18 @@ from functools import cache
 from typing import Any
 
 import numpy as np
-from railmdo.mdo.rail.validation.catalogue import Case, CaseFailure, Family, Measurement, Near
+from railmdo.mdo.rail.validation.catalogue import (
+    CaseFailure,
+    Family,
+    Measurement,
+    load_cases,
+)
 from railmdo.mdo.rail.validation.stability import other_route
-from railmdo.vehiclemodels.port import Backend, Capability
+from railmdo.vehiclemodels.port import Backend
 from railmdo.vehiclemodels.ride import RideOptions, carbody_from_options
 from railmdo.vehiclemodels.ride_layout import SEGMENTS, VERTICAL_COORDINATES
-from railmdo.vehiclemodels.vehicle import PRESETS, Vehicle, load_vehicle
+from railmdo.vehiclemodels.vehicle import Vehicle, load_vehicle
 
-VERTICAL = Capability.VERTICAL
 TWO_PI = 2 * math.pi
 
 #: FRA band of the published RMS values, cycles/m (wavelengths 3-42 m).
@@ -34,11 +38,6 @@ FRA_PUBLISHED = {
     (6, "vertical"): 2.04262,
     (6, "alignment"): 2.04262,
 }
-_FRA_SOURCE = (
-    "US FRA track classes (Garg & Dukkipati 1984, single cut-off form); band RMS over "
-    "0.024-0.333 cycles/m published in the OpenRailVehicleDynamics documentation and by an "
-    "independent MATLAB generator (data/track_irregularity.toml)"
-)
 
 #: ISO 2631-1:1997, Table 3: nominal 1/3-octave frequencies (Hz) and the weighting factors
 #: x 1000 of Wk (vertical, seated) and Wd (horizontal), three significant figures.
@@ -429,199 +428,7 @@ def _time_domain_band_rms(items: tuple) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------------
-# the catalogue
-
-
-def _cases() -> tuple[Case, ...]:
-    out: list[Case] = []
-    for (track_class, psd), published in FRA_PUBLISHED.items():
-        out.append(
-            Case(
-                id=f"ride.fra_band_rms.class{track_class}_{psd}",
-                title=f"FRA class {track_class} {psd} PSD: RMS over 0.024-0.333 cycles/m",
-                source=_FRA_SOURCE,
-                quantity=f"RMS of the {psd} PSD over 0.024-0.333 cycles/m (mm)",
-                inputs={"track_class": track_class, "psd": psd},
-                expected=Near(published, rel=1e-4),
-                justification="the published values have 6 figures and come from the same "
-                "spectrum; our quadrature is exact to 1e-9, 1e-4 admits the publishers' own "
-                "numerical integration and rounding of A and Omega_c",
-                compute=fra_band_rms,
-            )
-        )
-    for name, label in (("wk", "Wk (vertical, seated)"), ("wd", "Wd (horizontal)")):
-        out.append(
-            Case(
-                id=f"ride.iso2631_weighting.{name}",
-                title=f"ISO 2631-1 weighting {label} at the tabulated 1/3-octave frequencies",
-                source="ISO 2631-1:1997, Table 3 (weighting factors x 1000 at the nominal "
-                "frequencies 0.1-100 Hz); filter of ISO 8041 / data/comfort_weighting.toml",
-                quantity=f"1000 |{name.capitalize()}(f)| at 31 nominal frequencies (-)",
-                inputs={"weighting": name},
-                expected=Near(ISO_2631_1_TABLE_3[name], rel=4e-3),
-                justification="the table gives three significant figures (rounding up to "
-                "0.05-0.5 % of the entry); measured worst 0.28 % (Wk), 0.33 % (Wd): 0.4 % "
-                "fails any wrong corner frequency or Q",
-                compute=iso_weighting_table,
-            )
-        )
-    out.append(
-        Case(
-            id="ride.third_octave_white_psd",
-            title="1/3-octave bands 0.5-80 Hz of a white PSD (S = 1 per Hz), by the ride grid",
-            source="VALIDATION.md; bands of railmdo.vehiclemodels.comfort (centres 10^(n/10), "
-            "edges f_c 2^(+-1/6)): band mean square = f_c (2^(1/6) - 2^(-1/6)) = 0.2316 f_c",
-            quantity="band mean square / f_c for 23 bands (-)",
-            inputs={"f_low": 0.5, "f_high": 80.0},
-            expected=Near(third_octave_width, rel=1e-9, route="analytic"),
-            justification="the ride grid holds every band edge and Simpson's rule is exact for "
-            "a constant: round-off only",
-            compute=white_band_mean_square,
-        )
-    )
-    for track in ("fra6", "german-high"):
-        out.append(
-            Case(
-                id=f"ride.psd_change_of_variable.{track}",
-                title=f"PSD per cycle/m and in time keep the variance ({track} vertical)",
-                source="change of variable: S_f(f) = 2 pi S_Omega(2 pi f); S_t(omega) = "
-                "S_Omega(omega / V) / V (a density under f = Omega / 2 pi, omega = V Omega)",
-                quantity="variance over 0.1-3 rad/m by S_f and by S_t at 37 m/s (m^2)",
-                inputs={"track": track},
-                expected=Near(spatial_variance, rel=1e-9, route="integral of S_Omega"),
-                justification="the identities are exact; adaptive quadrature to 1e-12 relative",
-                compute=converted_variances,
-            )
-        )
-    out.append(
-        Case(
-            id="ride.realization_rms.fra6",
-            title="random-phase realization of FRA class 6 over 12 km: sample RMS",
-            source="random-phase (Shinozuka) realization: the sample variance of a sum of "
-            "cosines of amplitude sqrt(2 S dOmega) is the PSD's integral",
-            quantity="RMS of the vertical profile, wavelengths 2-100 m (mm)",
-            inputs={"track": "fra6"},
-            expected=Near(psd_rms, rel=0.05, route="integral of S_Omega"),
-            justification="the realization's variance is a Riemann sum of S at the spacing "
-            "2 pi / 12 km: 5 % as in VALIDATION.md (measured 0.23 %)",
-            compute=realization_rms,
-        )
-    )
-    for preset in PRESETS:
-        out.append(
-            Case(
-                id=f"ride.free_free_carbody.{preset}",
-                title=f"free-free car body: first flexible modes at their targets ({preset})",
-                source="He & McPhee 2005: first vertical bending 8 Hz; torsion 10 Hz and lateral "
-                "12 Hz (assumed); joint stiffnesses computed from these targets",
-                quantity="first vertical bending, torsion, lateral frequency, secondary "
-                "removed (Hz)",
-                inputs={"preset": preset},
-                expected=Near((8.0, 10.0, 12.0), rel=1e-9),
-                justification="the stiffnesses come from one exact eigen-solve of the same "
-                "segment chain: round-off only",
-                compute=free_free_frequencies,
-                capability=VERTICAL,
-            )
-        )
-        out.append(
-            Case(
-                id=f"ride.stiff_carbody_rigid_modes.{preset}",
-                title=f"very stiff flexible car body recovers the rigid car body ({preset})",
-                source="the same layout with the five segments merged into one rigid car body "
-                "(exact inertia), assembled by hand",
-                quantity="|lambda_flex - lambda_rigid| / |lambda_rigid| of every rigid-car-body "
-                "mode below 30 Hz (-)",
-                inputs={"preset": preset},
-                expected=Near(0.0, abs=5e-3),
-                justification="0.5 % as in VALIDATION.md: joints at 400-500 Hz free-free "
-                "shift a mode of frequency f by about (f / 400 Hz)^2 times its share of car "
-                "body deformation (measured at most 3.4e-5)",
-                compute=stiff_carbody_distance,
-                capability=VERTICAL,
-            )
-        )
-        out.append(
-            Case(
-                id=f"ride.fixed_wheelset_modes.{preset}",
-                title=f"bounce and pitch with the wheelsets fixed ({preset})",
-                source="hand calculation: car body and bogie bounce and pitch as two 2-DOF "
-                "problems, bogie pitch as 1 DOF, from the suspension stiffnesses",
-                quantity="frequency of " + ", ".join(HAND_MODES) + " (Hz)",
-                inputs={"preset": preset},
-                expected=Near(hand_bounce_pitch, rel=5e-3, route="hand calculation"),
-                justification="the hand model neglects the car body's pitch coupling to bogie "
-                "pitch, the lateral plane and the stiff car body's flexibility; 0.5 % bounds "
-                "these (measured 3e-6) and fails a wrong spring position or count",
-                compute=fixed_wheelset_frequencies,
-                capability=VERTICAL,
-            )
-        )
-        out.append(
-            Case(
-                id=f"ride.modes_vs_other_route.{preset}",
-                title=f"ride-model eigenvalues against the independent backend ({preset})",
-                source="two assemblies of one linear model: the reference backend (Exudyn for "
-                "the reference itself)",
-                quantity="max relative difference of the 72 paired eigenvalues (-)",
-                inputs={"preset": preset},
-                expected=Near(0.0, abs=1e-8),
-                justification="exact assemblies differ by round-off (1e-13 to 2e-13 measured); "
-                "1e-8 admits finite-difference linearization and fails any model difference",
-                compute=mode_agreement,
-                capability=VERTICAL,
-            )
-        )
-        out.append(
-            Case(
-                id=f"ride.ride_index_vs_other_route.{preset}",
-                title=f"ride index A_R against the independent backend ({preset}, 40 m/s, FRA 6)",
-                source="the same analysis on the reference backend (Exudyn for the reference)",
-                quantity="A_R of eq. 15 (m/s^2)",
-                inputs={"preset": preset},
-                expected=Near(other_route_ride_index, rel=1e-9, route="other backend"),
-                justification="matrices equal to round-off give the same grid and integrals "
-                "(measured 2e-13); 1e-9 leaves room for lightly damped modes' conditioning",
-                compute=ride_index,
-                capability=VERTICAL,
-            )
-        )
-    out.append(
-        Case(
-            id="ride.doubled_psd.he_mcphee_2005",
-            title="doubling the track PSDs doubles every variance (linearity)",
-            source="linear response: output PSD = |H|^2 S, so every variance is linear in S",
-            quantity="variance ratio of every RMS output and band, PSD x 2 over x 1 (-)",
-            inputs={"preset": "he_mcphee_2005"},
-            expected=Near(2.0, rel=1e-12),
-            justification="the analysis is linear in S (and exactly so in floating point for "
-            "a factor 2); 1e-12 covers squaring the square roots (measured 4e-16)",
-            compute=doubled_psd_variance_ratio,
-            capability=VERTICAL,
-        )
-    )
-    out.append(
-        Case(
-            id="ride.time_domain.he_mcphee_2005",
-            title="frequency-domain route against Exudyn's time integration (40 m/s, FRA 6)",
-            source="the ride model integrated in time by Exudyn (generalized-alpha, 1 ms) on "
-            "a seeded periodic realization of the track, band power by FFT of one period",
-            quantity="unweighted 1/3-octave band RMS 1-12.5 Hz, 5 sections x 11 bands (m/s^2)",
-            inputs=_TIME_DOMAIN,
-            expected=Near(time_domain_band_rms, rel=0.05, route="Exudyn time domain"),
-            justification="one realization samples each band's PSD at 1/40 Hz spacing "
-            "(a Riemann sum of |H|^2 S) and the integrator adds its own error: 5 % as in "
-            "VALIDATION.md (measured worst 3.1 %)",
-            compute=frequency_domain_band_rms,
-            capability=VERTICAL,
-            slow=True,
-        )
-    )
-    return tuple(out)
-
-
-# ---------------------------------------------------------------------------------------------
-# the figure
+# the figure (the cases are data: ride.cases.toml)
 
 
 _PRESET_COLOURS = {"manchester": "C0", "he_mcphee_2005": "C3"}
@@ -730,6 +537,6 @@ def figures(results, backend) -> dict[str, Any]:
 FAMILY = Family(
     name="ride",
     title="Ride: track spectra, comfort weightings and the 36-DOF vertical model",
-    cases=_cases(),
+    cases=load_cases("ride", globals()),
     figures=figures,
 )

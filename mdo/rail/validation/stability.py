@@ -8,18 +8,14 @@ from typing import Any
 
 import numpy as np
 from railmdo.mdo.rail.validation.catalogue import (
-    Case,
     CaseFailure,
     Family,
     Measurement,
-    Near,
-    Trend,
+    load_cases,
     strictly_decreasing,
 )
-from railmdo.vehiclemodels.port import Backend, Capability
+from railmdo.vehiclemodels.port import Backend
 from railmdo.vehiclemodels.vehicle import Vehicle, load_vehicle
-
-LATERAL, MASS_MATRIX = Capability.LATERAL, Capability.MASS_MATRIX
 
 #: No suspension at all: free wheelsets (Klingel) or a bogie free of the car body (Wickens).
 _SECONDARY_OFF = {
@@ -283,183 +279,6 @@ def pinocchio_agreement(backend: Backend, preset: str) -> float:
     return check.mass_matrix_rel_diff
 
 
-def _cases() -> tuple[Case, ...]:
-    out: list[Case] = []
-    for lam, published in ((0.05, 16.505), (0.10, 11.670), (0.20, 8.252)):
-        out.append(
-            Case(
-                id=f"stability.klingel.conicity_{lam:g}",
-                title=f"free wheelset, pure rolling: Klingel wavelength (lambda = {lam:g})",
-                source="Klingel 1883, kinematic wavelength 2 pi sqrt(r0 a / lambda), evaluated "
-                "for r0 = 0.46 m, a = 0.75 m",
-                quantity="kinematic wavelength of each wheelset (m)",
-                inputs={"system": "free wheelset", "conicity": lam},
-                expected=Near(published, rel=5e-3),
-                justification="residual creep (f11 = f22 = 1e12 N, finite) and the gyroscopic "
-                "term shift the frequency by far less than 0.5 %",
-                compute=kinematic_wavelength,
-                capability=LATERAL,
-            )
-        )
-        out.append(
-            Case(
-                id=f"stability.klingel_damping.conicity_{lam:g}",
-                title=f"free wheelset, pure rolling: kinematic modes undamped (lambda = {lam:g})",
-                source="Klingel 1883: pure rolling conserves energy (undamped kinematic mode)",
-                quantity="damping ratio |Re|/|lambda| of the kinematic modes (-)",
-                inputs={"system": "free wheelset", "conicity": lam},
-                expected=Near(0.0, abs=1e-3),
-                justification="creep damping falls as 1/f11; at 1e12 N it is far below 1e-3",
-                compute=kinematic_damping,
-                capability=LATERAL,
-            )
-        )
-    for lam in (0.05, 0.10, 0.20):
-        out.append(
-            Case(
-                id=f"stability.wickens_bogie.conicity_{lam:g}",
-                title=f"rigid two-axle bogie: kinematic wavelength (lambda = {lam:g})",
-                source="Wickens 2003, Fundamentals of Rail Vehicle Dynamics: rigid-bogie "
-                "kinematic wavelength 2 pi sqrt(r0 a (1 + b^2/a^2) / lambda) for f11 = f22",
-                quantity="kinematic wavelength of each bogie (m)",
-                inputs={"system": "rigid bogie", "conicity": lam},
-                expected=Near(wickens_wavelength, rel=5e-3, route="analytic, Manchester r0 a b"),
-                justification="as Klingel's: finite creep (1e10 N) and the primary (1e14 N/m) "
-                "leave the bogie within 0.5 % of rigid pure rolling (measured about 1e-5)",
-                compute=kinematic_wavelength,
-                capability=LATERAL,
-            )
-        )
-        out.append(
-            Case(
-                id=f"stability.wickens_bogie_damping.conicity_{lam:g}",
-                title=f"rigid two-axle bogie: kinematic modes undamped (lambda = {lam:g})",
-                source="Wickens 2003: the kinematic limit conserves energy",
-                quantity="damping ratio |Re|/|lambda| of the kinematic modes (-)",
-                inputs={"system": "rigid bogie", "conicity": lam},
-                expected=Near(0.0, abs=1e-3),
-                justification="creep damping falls as 1/f11; at 1e10 N it stays below 1e-3",
-                compute=kinematic_damping,
-                capability=LATERAL,
-            )
-        )
-    for lam in (0.15, 0.4):
-        out.append(
-            Case(
-                id=f"stability.gravitational_yaw_stiffness.conicity_{lam:g}",
-                title=f"wheelset gravitational yaw stiffness (lambda = {lam:g})",
-                source="Wickens 1965 (-W a delta0 to first order); here the yawed cone on "
-                "knife-edge rails solved numerically: contact points, rail normals, yaw moment",
-                quantity="K[wheelset1.yaw, wheelset1.yaw] of the free wheelset, f23 = 0 (N m/rad)",
-                inputs={"conicity": lam},
-                expected=Near(yawed_cone_stiffness, rel=1e-6, route="numerical contact geometry"),
-                justification="the model's -W lambda (a - lambda r0) is the exact linearization "
-                "of that geometry; the central difference (1e-4 rad) errs by about 1e-8 "
-                "relative, and a first-order -W a lambda would miss by lambda r0 / a (9 % "
-                "at 0.15)",
-                compute=wheelset_yaw_stiffness,
-                capability=LATERAL,
-            )
-        )
-    for speed in (30.0, 90.0):
-        out.append(
-            Case(
-                id=f"stability.gyroscopic.speed_{speed:g}",
-                title=f"gyroscopic yaw couple of a spinning wheelset at {speed:g} m/s",
-                source="rigid-body dynamics: D[yaw, roll] = I_y V / r0 of a body spinning at "
-                "V / r0 (Exudyn linearization), roll = sigma y",
-                quantity="V C_gyro[wheelset1.yaw, wheelset1.y] (N m s/m)",
-                inputs={"speed": speed},
-                expected=Near(spinning_body_entry, rel=1e-9, route="spinning Exudyn body"),
-                justification="both routes are exact linearizations: round-off only",
-                compute=gyroscopic_entry,
-                capability=LATERAL,
-            )
-        )
-    for preset in ("manchester", "he_mcphee_2005"):
-        out.append(
-            Case(
-                id=f"stability.eigenvalues_vs_other_route.{preset}",
-                title=f"lateral eigenvalues against the independent backend ({preset})",
-                source="two assemblies of one linear model: the reference backend (Exudyn for "
-                "the reference itself)",
-                quantity="max relative eigenvalue difference at 15, 50, 83, 140 m/s (-)",
-                inputs={"preset": preset},
-                expected=Near(0.0, abs=1e-8),
-                justification="exact assemblies differ by round-off (2e-14 to 5e-14 measured); "
-                "1e-8 admits finite-difference linearization and fails any model difference",
-                compute=eigenvalue_agreement,
-                capability=LATERAL,
-            )
-        )
-        out.append(
-            Case(
-                id=f"stability.critical_speed_vs_other_route.{preset}",
-                title=f"critical speed against the independent backend ({preset})",
-                source="the same analysis on the reference backend (Exudyn for the reference)",
-                quantity="critical speed V_c (m/s), default options",
-                inputs={"preset": preset},
-                expected=Near(other_route_critical_speed, abs=0.02, route="other backend"),
-                justification="each V_c is refined to 0.01 m/s (Brent's xtol): two roots of "
-                "the same function lie within twice that",
-                compute=preset_critical_speed,
-                capability=LATERAL,
-            )
-        )
-        out.append(
-            Case(
-                id=f"stability.mass_matrix_vs_pinocchio.{preset}",
-                title=f"rigid-body mass matrix against Pinocchio ({preset})",
-                source="Pinocchio crba (joint-space inertia) in free-flyer velocities mapped to "
-                "Exudyn Rxyz rates",
-                quantity="max |M - M_pin| / max |M_pin| at a random configuration (-)",
-                inputs={"preset": preset},
-                expected=Near(0.0, abs=1e-12),
-                justification="both sides are closed-form: round-off (3e-17 measured)",
-                compute=pinocchio_agreement,
-                capability=MASS_MATRIX,
-            )
-        )
-    out.append(
-        Case(
-            id="stability.critical_speed_trend.conicity",
-            title="critical speed falls as conicity rises (He & McPhee vehicle)",
-            source="Wickens 2003 (V_c of a bogie vehicle against conicity)",
-            quantity="V_c (m/s) at conicity 0.05, 0.1, 0.15, 0.25, 0.4",
-            inputs={"conicities": (0.05, 0.1, 0.15, 0.25, 0.4)},
-            expected=Trend(
-                "falls as conicity rises",
-                falls_with_conicity,
-                "V_c(lambda_i) > V_c(lambda_i+1) at every step",
-            ),
-            justification="a trend: each V_c is exact to 0.01 m/s, far below the steps "
-            "(2.8 to 13.6 m/s measured)",
-            compute=critical_speed_vs_conicity,
-            capability=LATERAL,
-        )
-    )
-    out.append(
-        Case(
-            id="stability.critical_speed_trend.primary_yaw",
-            title="optimum primary yaw stiffness (He & McPhee vehicle, k1x scaled)",
-            source="Wickens 2003 (optimum yaw stiffness of bogie vehicles)",
-            quantity="V_c (m/s) at k1x x 0.03, 0.1, 0.3, 1, 30",
-            inputs={"factors": (0.03, 0.1, 0.3, 1.0, 30.0)},
-            expected=Trend(
-                "rises strongly from a soft primary yaw, peaks near the nominal stiffness, "
-                "falls towards the rigid-bogie limit",
-                primary_yaw_optimum,
-                "rises at every step to x1; V_c(x0.1) > 1.5 V_c(x0.03); V_c(x30) < V_c(x1)",
-            ),
-            justification="a trend: V_c exact to 0.01 m/s; the smallest asserted step is "
-            "3.4 m/s (x1 to x0.3) and 8 m/s past the optimum (measured)",
-            compute=critical_speed_vs_primary_yaw,
-            capability=LATERAL,
-        )
-    )
-    return tuple(out)
-
-
 def figures(results, backend) -> dict[str, Any]:
     """``stability``: kinematic wavelengths vs conicity over the analytic curves, V_c against
     conicity and primary yaw stiffness; ``stability_root_locus``: the He & McPhee vehicle."""
@@ -542,6 +361,6 @@ def figures(results, backend) -> dict[str, Any]:
 FAMILY = Family(
     name="stability",
     title="Lateral stability (17-DOF linear model) and the rigid-body inertias",
-    cases=_cases(),
+    cases=load_cases("stability", globals()),
     figures=figures,
 )
