@@ -203,6 +203,18 @@ class Family:
             if case.family != self.name:
                 raise ValueError(f"case {case.id!r}: its id must start with {self.name!r}.")
 
+    @classmethod
+    def load(
+        cls,
+        name: str,
+        namespace: Mapping[str, Any],
+        figures: Callable[..., dict[str, Any]] | None = None,
+    ) -> Family:
+        """The family described by the data file ``<name>.cases.toml`` beside this module: its
+        ``title`` and its cases (see :func:`load_cases`), the functions the cases name taken
+        from ``namespace`` (the family module's ``globals()``)."""
+        return cls(name, _spec(name)["title"], load_cases(name, namespace), figures)
+
 
 #: Families announced but not (yet) in the catalogue, with the capability they will need: asked
 #: for with ``--only``, they are reported as "no cases yet" instead of failing.
@@ -280,6 +292,9 @@ _ENTRY_KEYS = {
 }
 
 
+_REQUIRED = ("id", "title", "source", "quantity", "expected", "justification", "compute")
+
+
 def _value(value: Any, namespace: Mapping[str, Any], where: str) -> Any:
     """An input or expected value of a case file: TOML arrays as tuples (as the Python tables
     had them); ``"$NAME"`` or ``"$NAME[key]"`` names a constant of the family's module (where
@@ -345,23 +360,31 @@ def _expected(spec: Mapping[str, Any], namespace: Mapping[str, Any], where: str)
     )
 
 
-def load_cases(family: str, namespace: Mapping[str, Any]) -> tuple[Case, ...]:
-    """The cases of ``<family>.cases.toml`` (beside this module), functions named in it
-    (``compute``, a second route's ``function``, a trend's ``rule``) taken from ``namespace``
-    (the family module's ``globals()``).
+def _spec(family: str) -> dict[str, Any]:
+    """The parsed ``<family>.cases.toml`` of this package."""
+    from importlib.resources import files
+
+    import tomllib
+
+    text = files(__package__).joinpath(f"{family}.cases.toml").read_text(encoding="utf-8")
+    return tomllib.loads(text)
+
+
+def load_cases(
+    family: str, namespace: Mapping[str, Any], spec: Mapping[str, Any] | None = None
+) -> tuple[Case, ...]:
+    """The cases of ``<family>.cases.toml`` beside this module (or of ``spec``, that file's
+    parsed form), the functions named in it (``compute``, a second route's ``function``, a
+    trend's ``rule``) taken from ``namespace`` (the family module's ``globals()``).
 
     Each ``[[case]]`` table is one case with the fields of :class:`Case` (``capability`` by its
     value, e.g. ``"lateral"``; ``expected`` as described in :func:`_expected`), or a template
     with ``rows``: one case per row, the row's ``inputs``, ``expected`` and ``params`` laid over
     the template's and ``{name}`` in its text filled from them (``"x.conicity_{conicity:g}"``).
     """
-    from importlib.resources import files
-
-    import tomllib
-
-    text = files(__package__).joinpath(f"{family}.cases.toml").read_text(encoding="utf-8")
+    spec = _spec(family) if spec is None else spec
     out: list[Case] = []
-    for n, template in enumerate(tomllib.loads(text).get("case", [])):
+    for n, template in enumerate(spec.get("case", [])):
         where = f"{family}.cases.toml, case {n + 1} ({template.get('id', '?')})"
         unknown = sorted(set(template) - _ENTRY_KEYS)
         if unknown:
@@ -369,6 +392,9 @@ def load_cases(family: str, namespace: Mapping[str, Any]) -> tuple[Case, ...]:
         rows = template.get("rows")
         entries = [template] if rows is None else [_format(_merge(template, r)) for r in rows]
         for entry in entries:
+            missing = [k for k in _REQUIRED if k not in entry]
+            if missing:
+                raise ValueError(f"{where}: missing field {missing[0]!r}")
             capability = entry.get("capability")
             out.append(
                 Case(

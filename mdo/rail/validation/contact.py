@@ -7,7 +7,8 @@ import math
 from typing import Any
 
 import numpy as np
-from railmdo.mdo.rail.validation.catalogue import Family, Measurement, load_cases
+from railmdo.mdo.rail.validation.catalogue import Family, Measurement
+from railmdo.mdo.rail.validation.report import label_axes
 from railmdo.vehiclemodels.vehicle import GRAVITY, load_vehicle
 
 
@@ -103,10 +104,7 @@ def figures(results, backend) -> dict[str, Any]:
     for i, r in enumerate(hertz):
         t = r.case.inputs["theta_deg"]
         ax_h.plot([t, t], r.expected, "kx", ms=9, label="table" if i == 0 else None)
-    ax_h.set_xlabel("auxiliary angle theta (deg)")
-    ax_h.set_ylabel("Hertz coefficient (-)")
-    ax_h.set_title("Hertz m, n")
-    ax_h.legend(fontsize=8)
+    label_axes(ax_h, "auxiliary angle theta (deg)", "Hertz coefficient (-)", "Hertz m, n", 8)
     beta = np.linspace(0, 5, 300)
     ax_s.plot(beta, beta * saturation_factor(beta), "C0-", label="Shen-Hedrick-Elkins")
     ax_s.plot(beta, beta, "C7--", lw=0.8, label="linear (unsaturated)")
@@ -120,10 +118,9 @@ def figures(results, backend) -> dict[str, Any]:
     )
     ax_s.set_xlim(0, 5)
     ax_s.set_ylim(0, 1.2)
-    ax_s.set_xlabel("beta = |F_lin| / (mu N) (-)")
-    ax_s.set_ylabel("|F_sat| / (mu N) (-)")
-    ax_s.set_title("creep force saturation")
-    ax_s.legend(fontsize=8)
+    label_axes(
+        ax_s, "beta = |F_lin| / (mu N) (-)", "|F_sat| / (mu N) (-)", "creep force saturation", 8
+    )
     g, side, c = kalker_table()
     # one axis: a/b from 0.1 to 1, then b/a back down to the table's end, as a/b > 1
     x = np.where(side == 0, g, 1 / g)
@@ -136,17 +133,9 @@ def figures(results, backend) -> dict[str, Any]:
             [ratio] * 3, r.got, "ko", mfc="none", ms=9, label="checked node" if i == 0 else None
         )
     ax_k.set_xscale("log")
-    ax_k.set_xlabel("a / b (-)")
-    ax_k.set_ylabel("Kalker coefficient (-)")
-    ax_k.set_title("Kalker table (nu = 0.25)")
-    ax_k.legend(fontsize=8)
+    label_axes(ax_k, "a / b (-)", "Kalker coefficient (-)", "Kalker table (nu = 0.25)", 8)
     fig.suptitle("contact laws")
     return {"contact": fig}
 
 
-FAMILY = Family(
-    name="contact",
-    title="Wheel-rail contact laws and static loads",
-    cases=load_cases("contact", globals()),
-    figures=figures,
-)
+FAMILY = Family.load("contact", globals(), figures)

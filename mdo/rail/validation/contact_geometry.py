@@ -7,7 +7,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from railmdo.mdo.rail.validation.catalogue import Family, Measurement, load_cases
+from railmdo.mdo.rail.validation.catalogue import Family, Measurement
+from railmdo.mdo.rail.validation.report import label_axes
 
 #: Annex D wheels (left, right) and nominal radii (left, right, m) of the Annex E cases, on
 #: rail A. The public tables count y toward the wheel they call right and delta_r = r_R - r_L:
@@ -158,10 +159,14 @@ def figures(results, backend) -> dict[str, Any]:
         tol = annex_f_tolerance(ref)
         ax_c.fill_between(amp, ref - tol, ref + tol, color=f"C{k}", alpha=0.12)
         ax_c.plot(r.data["amplitude_mm"], r.got, f"C{k}-", lw=1, label=case)
-    ax_c.set_xlabel("amplitude (mm)")
-    ax_c.set_ylabel("tan gamma_e (-)")
-    ax_c.set_title("EN 15302 Annex E: computed (lines), reference +- Annex F (bands)")
-    ax_c.legend(fontsize=7, ncol=3)
+    label_axes(
+        ax_c,
+        "amplitude (mm)",
+        "tan gamma_e (-)",
+        "EN 15302 Annex E: computed (lines), reference +- Annex F (bands)",
+        7,
+        ncol=3,
+    )
     for r in rows:
         if "y_mm" not in r.data:
             continue
@@ -172,17 +177,15 @@ def figures(results, backend) -> dict[str, Any]:
         ax_d.plot(r.data["y_mm"], r.data["delta_r_mm"], f"C{k}-", lw=1, label=f"{case} search")
     ax_d.set_xlim(-7, 7)
     ax_d.set_ylim(-6, 6)
-    ax_d.set_xlabel("wheelset shift y (mm)")
-    ax_d.set_ylabel("delta_r (mm)")
-    ax_d.set_title("contact search on Annex D profiles vs Annex E delta_r")
-    ax_d.legend(fontsize=7)
+    label_axes(
+        ax_d,
+        "wheelset shift y (mm)",
+        "delta_r (mm)",
+        "contact search on Annex D profiles vs Annex E delta_r",
+        7,
+    )
     fig.suptitle("contact geometry (EN 15302)")
     return {"contact_geometry": fig}
 
 
-FAMILY = Family(
-    name="contact_geometry",
-    title="Wheel and rail profiles: contact geometry and EN 15302 equivalent conicity",
-    cases=load_cases("contact_geometry", globals()),
-    figures=figures,
-)
+FAMILY = Family.load("contact_geometry", globals(), figures)

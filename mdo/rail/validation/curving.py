@@ -27,9 +27,9 @@ from railmdo.mdo.rail.validation.catalogue import (
     CaseFailure,
     Family,
     Measurement,
-    load_cases,
     strictly_decreasing,
 )
+from railmdo.mdo.rail.validation.report import trend_panel
 from railmdo.mdo.rail.validation.stability import other_route
 from railmdo.vehiclemodels.contact import (
     creep_coefficients,
@@ -474,16 +474,7 @@ def figures(results, backend) -> dict[str, Any]:
         (ax_k, "curving.trend.primary_yaw_stiffness", "k1x / nominal (-)", True),
         (ax_r, "curving.trend.radius", "radius R (m)", False),
     ):
-        r = rows.get(case_id)
-        if r is None:
-            ax.set_axis_off()
-            continue
-        ax.plot(r.data["x"], r.got, "o-", color="C2" if r.passed else "C3")
-        ax.set_xscale("log" if log else "linear")
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("|angle of attack|, wheelset 1 (mrad)")
-        ax.set_title(f"{r.case.expected.description} ({r.status})", fontsize=9)
-        ax.grid(True, alpha=0.3)
+        trend_panel(ax, rows.get(case_id), xlabel, "|angle of attack|, wheelset 1 (mrad)", log)
     r = rows.get("curving.trend.leading_outer_wheel")
     if r is not None:
         ax_s.bar(np.arange(8), r.got, color=["C3" if k == 0 else "C0" for k in range(8)])
@@ -497,10 +488,4 @@ def figures(results, backend) -> dict[str, Any]:
     return {"curving": fig}
 
 
-FAMILY = Family(
-    name="curving",
-    title="Curving: the 21-DOF nonlinear model against statics, steady curving and the other "
-    "backend",
-    cases=load_cases("curving", globals()),
-    figures=figures,
-)
+FAMILY = Family.load("curving", globals(), figures)

@@ -11,8 +11,8 @@ from railmdo.mdo.rail.validation.catalogue import (
     CaseFailure,
     Family,
     Measurement,
-    load_cases,
 )
+from railmdo.mdo.rail.validation.report import label_axes
 
 #: The compared optimum: objective, design and first coupling.
 KEYS = ("f", "z1", "z2", "x", "y1")
@@ -84,16 +84,14 @@ def figures(results, backend) -> dict[str, Any]:
         )
     ax.axhline(sellar.OPTIMUM["f"], color="k", ls="--", lw=0.8, label="published optimum")
     ax.set_yscale("log")
-    ax.set_xlabel("evaluated design (in order)")
-    ax.set_ylabel("objective f (-)")
-    ax.set_title("Sellar by All-in-One and IDF (SQP)")
-    ax.legend(fontsize=8)
+    label_axes(
+        ax,
+        "evaluated design (in order)",
+        "objective f (-)",
+        "Sellar by All-in-One and IDF (SQP)",
+        8,
+    )
     return {"mdo": fig}
 
 
-FAMILY = Family(
-    name="mdo",
-    title="The generic MDO core (Sellar)",
-    cases=load_cases("mdo", globals()),
-    figures=figures,
-)
+FAMILY = Family.load("mdo", globals(), figures)

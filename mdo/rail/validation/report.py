@@ -136,3 +136,34 @@ def write_report(result: ValidationResult, directory: str | Path) -> Path:
     path = directory / "validation.md"
     path.write_text(markdown(result, {stem: f"{stem}.png" for stem in figs}))
     return path
+
+
+# -- building blocks of the families' figures ----------------------------------------------
+def label_axes(
+    ax, xlabel: str, ylabel: str, title: str | None = None, legend: float | None = None, ncol=1
+) -> None:
+    """Axis labels, the title and (with ``legend``, its font size) the legend of a panel."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title is not None:
+        ax.set_title(title)
+    if legend is not None:
+        ax.legend(fontsize=legend, ncol=ncol)
+
+
+def trend_panel(ax, row, xlabel: str, ylabel: str, log: bool, title_chars: int | None = None):
+    """A trend case's values against its ``data["x"]`` (green: passed, red: not), titled with
+    the expected trend (cut at ``title_chars`` with "...") and the status; the panel is left
+    empty (axis off) when the case did not run (``row`` None). Returns whether it drew."""
+    if row is None:
+        ax.set_axis_off()
+        return False
+    ax.plot(row.data["x"], row.got, "o-", color="C2" if row.passed else "C3")
+    ax.set_xscale("log" if log else "linear")
+    text = row.case.expected.description
+    if title_chars is not None and len(text) > title_chars:
+        text = text[:title_chars] + "..."
+    label_axes(ax, xlabel, ylabel)
+    ax.set_title(f"{text} ({row.status})", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    return True

@@ -18,8 +18,8 @@ from railmdo.mdo.rail.validation.catalogue import (
     CaseFailure,
     Family,
     Measurement,
-    load_cases,
 )
+from railmdo.mdo.rail.validation.report import label_axes
 from railmdo.mdo.rail.validation.stability import other_route
 from railmdo.vehiclemodels.port import Backend
 from railmdo.vehiclemodels.ride import RideOptions, carbody_from_options
@@ -457,9 +457,7 @@ def figures(results, backend) -> dict[str, Any]:
             colour = "C0" if r.data["weighting"] == "wk" else "C1"
             ax_w.plot(r.data["f"], np.asarray(r.expected) / 1000, "x", color=colour, ms=6)
     ax_w.plot([], [], "kx", label="ISO 2631-1 Table 3")
-    ax_w.set_xlabel("frequency (Hz)")
-    ax_w.set_ylabel("weighting |W| (-)")
-    ax_w.set_title("comfort weightings")
+    label_axes(ax_w, "frequency (Hz)", "weighting |W| (-)", "comfort weightings")
     ax_w.set_ylim(0.01, 2)
     ax_w.legend(fontsize=8)
     fra = [r for r in rows if r.case.id.startswith("ride.fra_band_rms.")]
@@ -477,10 +475,13 @@ def figures(results, backend) -> dict[str, Any]:
                     sf, to_cycles_per_m(getattr(s, psd), sf), ls, color=f"C{k}", label=label
                 )
         ax_f.axvspan(*FRA_BAND, color="0.9", label="band 0.024-0.333 cycles/m")
-        ax_f.set_xlabel("spatial frequency (cycles/m)")
-        ax_f.set_ylabel("PSD (m^2 / (cycle/m))")
-        ax_f.set_title("FRA track spectra and band RMS")
-        ax_f.legend(fontsize=7)
+        label_axes(
+            ax_f,
+            "spatial frequency (cycles/m)",
+            "PSD (m^2 / (cycle/m))",
+            "FRA track spectra and band RMS",
+            7,
+        )
     else:
         ax_f.set_axis_off()
     drawn = False
@@ -508,10 +509,13 @@ def figures(results, backend) -> dict[str, Any]:
         ax_m.plot([0.3, 40], [0.3, 40], "k-", lw=0.6)
         ax_m.set_xscale("log")
         ax_m.set_yscale("log")
-        ax_m.set_xlabel("second route: frequency (Hz)")
-        ax_m.set_ylabel(f"{backend.name}: frequency (Hz)")
-        ax_m.set_title("ride-model frequencies against hand and rigid routes")
-        ax_m.legend(fontsize=7)
+        label_axes(
+            ax_m,
+            "second route: frequency (Hz)",
+            f"{backend.name}: frequency (Hz)",
+            "ride-model frequencies against hand and rigid routes",
+            7,
+        )
     else:
         ax_m.set_axis_off()
     td = next((r for r in rows if r.case.id == "ride.time_domain.he_mcphee_2005"), None)
@@ -523,10 +527,13 @@ def figures(results, backend) -> dict[str, Any]:
             ax_t.loglog(centres, got[i], "-", color=f"C{i}", label=f"section {i + 1}: PSD route")
             ax_t.loglog(centres, exp[i], "x", color=f"C{i}")
         ax_t.plot([], [], "kx", label="Exudyn time domain")
-        ax_t.set_xlabel("1/3-octave band centre (Hz)")
-        ax_t.set_ylabel("band RMS acceleration (m/s^2)")
-        ax_t.set_title(f"frequency vs time domain ({td.status})")
-        ax_t.legend(fontsize=7)
+        label_axes(
+            ax_t,
+            "1/3-octave band centre (Hz)",
+            "band RMS acceleration (m/s^2)",
+            f"frequency vs time domain ({td.status})",
+            7,
+        )
     else:
         ax_t.text(0.5, 0.5, "time-domain case not run (railmdo validate --all)", ha="center")
         ax_t.set_axis_off()
@@ -534,9 +541,4 @@ def figures(results, backend) -> dict[str, Any]:
     return {"ride": fig}
 
 
-FAMILY = Family(
-    name="ride",
-    title="Ride: track spectra, comfort weightings and the 36-DOF vertical model",
-    cases=load_cases("ride", globals()),
-    figures=figures,
-)
+FAMILY = Family.load("ride", globals(), figures)

@@ -11,9 +11,9 @@ from railmdo.mdo.rail.validation.catalogue import (
     CaseFailure,
     Family,
     Measurement,
-    load_cases,
     strictly_decreasing,
 )
+from railmdo.mdo.rail.validation.report import label_axes, trend_panel
 from railmdo.vehiclemodels.port import Backend
 from railmdo.vehiclemodels.vehicle import Vehicle, load_vehicle
 
@@ -325,30 +325,19 @@ def figures(results, backend) -> dict[str, Any]:
                     label="published" if r is rows[0] else None,
                 )
         drawn = True
-    ax_w.set_xlabel("equivalent conicity lambda (-)")
-    ax_w.set_ylabel("kinematic wavelength (m)")
-    ax_w.set_title("kinematic hunting wavelength")
-    ax_w.legend(fontsize=8)
+    label_axes(
+        ax_w,
+        "equivalent conicity lambda (-)",
+        "kinematic wavelength (m)",
+        "kinematic hunting wavelength",
+        8,
+    )
     for ax, case_id, xlabel, log in (
         (ax_l, "stability.critical_speed_trend.conicity", "conicity lambda (-)", False),
         (ax_k, "stability.critical_speed_trend.primary_yaw", "k1x / nominal (-)", True),
     ):
         r = by_id.get(case_id)
-        if r is None:
-            ax.set_axis_off()
-            continue
-        ax.plot(r.data["x"], r.got, "o-", color="C2" if r.passed else "C3")
-        ax.set_xscale("log" if log else "linear")
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("critical speed V_c (m/s)")
-        ax.set_title(
-            f"{r.case.expected.description[:48]}... ({r.status})"
-            if len(r.case.expected.description) > 48
-            else f"{r.case.expected.description} ({r.status})",
-            fontsize=9,
-        )
-        ax.grid(True, alpha=0.3)
-        drawn = True
+        drawn |= trend_panel(ax, r, xlabel, "critical speed V_c (m/s)", log, title_chars=48)
     fig.suptitle(f"stability validation ({backend.name})")
     if drawn:
         out["stability"] = fig
@@ -358,9 +347,4 @@ def figures(results, backend) -> dict[str, Any]:
     return out
 
 
-FAMILY = Family(
-    name="stability",
-    title="Lateral stability (17-DOF linear model) and the rigid-body inertias",
-    cases=load_cases("stability", globals()),
-    figures=figures,
-)
+FAMILY = Family.load("stability", globals(), figures)
