@@ -58,11 +58,7 @@ class CaseResult:
         """Machine-readable: numbers stay numbers (lists for several values)."""
         c = self.case
         return {
-            "id": c.id,
-            "family": c.family,
-            "title": c.title,
-            "source": c.source,
-            "quantity": c.quantity,
+            **{key: getattr(c, key) for key in ("id", "family", "title", "source", "quantity")},
             "capability": None if c.capability is None else c.capability.value,
             "expected": _plain(self.expected),
             "got": _plain(self.got),
