@@ -288,6 +288,7 @@ _ENTRY_KEYS = {
     "capability",
     "slow",
     "rows",
+    "variants",
     "params",
 }
 
@@ -314,7 +315,7 @@ def _value(value: Any, namespace: Mapping[str, Any], where: str) -> Any:
 def _merge(template: Mapping[str, Any], row: Mapping[str, Any]) -> dict[str, Any]:
     """A template entry with one of its rows laid over it (``inputs``, ``expected`` and
     ``params`` merged key by key, the rest replaced)."""
-    out = {k: v for k, v in template.items() if k != "rows"}
+    out = {k: v for k, v in template.items() if k not in ("rows", "variants")}
     for key, value in row.items():
         if key in ("inputs", "expected", "params"):
             out[key] = {**out.get(key, {}), **value}
@@ -334,7 +335,21 @@ def _format(entry: dict[str, Any]) -> dict[str, Any]:
         k: v.format(**names) if k in ("route", "trend", "rule_text") else v
         for k, v in out["expected"].items()
     }
+    value = out["expected"].get("value")
+    if isinstance(value, str) and value.startswith("{") and value.endswith("}"):
+        out["expected"]["value"] = names[value[1:-1]]  # "{name}": the row's param
     return out
+
+
+def _expand(template: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The entries of one ``[[case]]`` table: itself; one per row (``rows``); or, with
+    ``variants`` too, every variant for each row in turn (row 1's variants, then row 2's, ...,
+    as a loop writing several cases per value would)."""
+    rows, variants = template.get("rows"), template.get("variants")
+    if rows is None:
+        return [dict(template)]
+    bases = [template] if variants is None else [_merge(template, v) for v in variants]
+    return [_format(_merge(base, row)) for row in rows for base in bases]
 
 
 def _function(namespace: Mapping[str, Any], name: str, where: str) -> Callable[..., Any]:
@@ -380,7 +395,9 @@ def load_cases(
     Each ``[[case]]`` table is one case with the fields of :class:`Case` (``capability`` by its
     value, e.g. ``"lateral"``; ``expected`` as described in :func:`_expected`), or a template
     with ``rows``: one case per row, the row's ``inputs``, ``expected`` and ``params`` laid over
-    the template's and ``{name}`` in its text filled from them (``"x.conicity_{conicity:g}"``).
+    the template's and ``{name}`` in its text filled from them (``"x.conicity_{conicity:g}"``;
+    an expected ``value = "{name}"`` takes the row's param ``name``). A template with rows and
+    ``variants`` (partial entries laid over it) gives every variant for each row in turn.
     """
     spec = _spec(family) if spec is None else spec
     out: list[Case] = []
@@ -389,9 +406,7 @@ def load_cases(
         unknown = sorted(set(template) - _ENTRY_KEYS)
         if unknown:
             raise ValueError(f"{where}: unknown field {unknown[0]!r}")
-        rows = template.get("rows")
-        entries = [template] if rows is None else [_format(_merge(template, r)) for r in rows]
-        for entry in entries:
+        for entry in _expand(template):
             missing = [k for k in _REQUIRED if k not in entry]
             if missing:
                 raise ValueError(f"{where}: missing field {missing[0]!r}")

@@ -81,6 +81,51 @@ def test_template_rows_and_names_resolve():
     assert trend.inputs == {}
 
 
+VARIANTS = tomllib.loads(
+    """
+[[case]]
+inputs = { system = "free wheelset" }
+capability = "lateral"
+rows = [
+  { inputs = { conicity = 0.05 }, params = { published = 16.5 } },
+  { inputs = { conicity = 0.1 }, params = { published = 11.7 } },
+]
+
+[[case.variants]]
+id = "toy.wavelength.conicity_{conicity:g}"
+title = "t"
+source = "s"
+quantity = "q"
+expected = { value = "{published}", rel = 0.005 }
+justification = "j"
+compute = "compute"
+
+[[case.variants]]
+id = "toy.damping.conicity_{conicity:g}"
+title = "t"
+source = "s"
+quantity = "q"
+expected = { value = 0.0, abs = 0.001 }
+justification = "j"
+compute = "route"
+"""
+)
+
+
+def test_variants_give_every_variant_per_row_in_turn():
+    cases = load_cases("toy", globals(), VARIANTS)
+    assert [c.id for c in cases] == [
+        "toy.wavelength.conicity_0.05",
+        "toy.damping.conicity_0.05",
+        "toy.wavelength.conicity_0.1",
+        "toy.damping.conicity_0.1",
+    ]
+    assert [c.expected.value for c in cases] == [16.5, 0.0, 11.7, 0.0]
+    assert cases[1].compute is route and cases[2].compute is compute
+    assert all(c.capability is Capability.LATERAL for c in cases)
+    assert cases[3].inputs == {"system": "free wheelset", "conicity": 0.1}
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [
