@@ -592,10 +592,8 @@ class CurvingResult:
         return pd.DataFrame(data)
 
     def plot(self, path: str | Path | None = None, title: str | None = None):
-        """Angles of attack, L/V (outer/inner wheels), wheelset lateral displacements with the
-        flangeway clearance and body offsets over a curvature and cant panel, against
-        distance, the transition marked; written to ``path`` (PNG) if given; ``title`` names
-        the design shown (e.g. ``"nominal"``, ``"best w1-1-2"``)."""
+        """The histories over a curvature and cant panel (see :func:`~.plots.curving_figure`);
+        written to ``path`` (PNG) if given; ``title`` names the design shown (``"nominal"``)."""
         from railmdo.vehiclemodels.plots import curving_figure
 
         return curving_figure(self, path, title)
