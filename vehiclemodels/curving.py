@@ -599,12 +599,12 @@ class CurvingResult:
             data[label] = self.q[:, i]
         return pd.DataFrame(data)
 
-    def plot(self, path: str | Path | None = None):
-        """Angles of attack, L/V, wheelset lateral displacements and body offsets against
-        distance, with the transition marked; written to ``path`` (PNG) if given."""
+    def plot(self, path: str | Path | None = None, title: str | None = None):
+        """The histories over a curvature and cant panel (see :func:`~.plots.curving_figure`);
+        written to ``path`` (PNG) if given; ``title`` names the design shown (``"nominal"``)."""
         from railmdo.vehiclemodels.plots import curving_figure
 
-        return curving_figure(self, path)
+        return curving_figure(self, path, title)
 
 
 class CurvingArgumentError(CurvingInputError, TypeError):

@@ -7,7 +7,12 @@ from typing import Any
 
 import numpy as np
 from railmdo.mdo import sellar
-from railmdo.mdo.rail.validation.catalogue import Case, CaseFailure, Family, Measurement, Near
+from railmdo.mdo.rail.validation.catalogue import (
+    CaseFailure,
+    Family,
+    Measurement,
+)
+from railmdo.mdo.rail.validation.report import label_axes
 
 #: The compared optimum: objective, design and first coupling.
 KEYS = ("f", "z1", "z2", "x", "y1")
@@ -46,24 +51,6 @@ def sellar_optimum(backend: Any, formulation: str) -> Measurement:
     return Measurement(tuple(values[k] for k in KEYS), {"result": result})
 
 
-def _cases() -> tuple[Case, ...]:
-    return tuple(
-        Case(
-            id=f"mdo.sellar.{name}",
-            title=f"Sellar problem by {label} with SQP",
-            source="Sellar, Batill & Renaud 1996 (AIAA 96-0714): f = 3.18339 at "
-            "z = (1.9776, 0), x = 0, y1 = 3.16",
-            quantity="f, z1, z2, x, y1 at the optimum (-)",
-            inputs={"formulation": name},
-            expected=Near(tuple(sellar.OPTIMUM[k] for k in KEYS), abs=1e-4),
-            justification="the published optimum has 5-6 significant digits; SLSQP converges "
-            "to 1e-6 on the active constraint y1 >= 3.16",
-            compute=sellar_optimum,
-        )
-        for name, label in (("all_in_one", "All-in-One"), ("idf", "IDF"))
-    )
-
-
 def figures(results, backend) -> dict[str, Any]:
     """``mdo``: Sellar convergence, f of every evaluated design and the best feasible so far."""
     from matplotlib.figure import Figure
@@ -97,16 +84,14 @@ def figures(results, backend) -> dict[str, Any]:
         )
     ax.axhline(sellar.OPTIMUM["f"], color="k", ls="--", lw=0.8, label="published optimum")
     ax.set_yscale("log")
-    ax.set_xlabel("evaluated design (in order)")
-    ax.set_ylabel("objective f (-)")
-    ax.set_title("Sellar by All-in-One and IDF (SQP)")
-    ax.legend(fontsize=8)
+    label_axes(
+        ax,
+        "evaluated design (in order)",
+        "objective f (-)",
+        "Sellar by All-in-One and IDF (SQP)",
+        8,
+    )
     return {"mdo": fig}
 
 
-FAMILY = Family(
-    name="mdo",
-    title="The generic MDO core (Sellar)",
-    cases=_cases(),
-    figures=figures,
-)
+FAMILY = Family.load("mdo", globals(), figures)
