@@ -12,6 +12,7 @@ _EXPORTS = {
     "StudyFile": "railmdo.mdo.rail.studyfile",
     "StudyFileError": "railmdo.mdo.rail.studyfile",
     "write_report": "railmdo.mdo.rail.report",
+    "StudyReader": "railmdo.mdo.rail.reader",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -5,14 +5,23 @@ A :class:`StudyProgress` is the sink the MDO core's :class:`~railmdo.mdo.progres
 reports to (generation k/N, evaluations, failures, best utility, ETA); it adds the store hits
 (designs the run asked for that were already in the shared store) by counting the store's
 rows.
+
+Each generation is also written to the run folder as a small JSON record,
+``progress/<label>.json`` (:func:`write_record`, read back by :func:`read_records`): what a
+reader of a running study (``railmdo serve``, :class:`~railmdo.mdo.rail.reader.StudyReader`)
+shows as the run's generation, designs, failures, store hits, best utility, ETA and history.
+It is written whole and renamed into place, so a reader never sees half a record.
 """
 
 from __future__ import annotations
 
+import json
 import math
+import os
 import signal
 import sqlite3
 import sys
+import time
 from contextlib import closing, contextmanager
 from pathlib import Path
 from typing import TextIO
@@ -73,6 +82,40 @@ def _store_rows(path: Path) -> int:
         return 0
 
 
+#: The run folder's sub-folder of progress records (one ``<label>.json`` per run).
+RECORDS = "progress"
+
+
+def write_record(path: Path, record: dict) -> None:
+    """Write a progress record atomically (a temporary file renamed over it); best effort:
+    a record that cannot be written never stops the study (progress is not its result)."""
+    try:
+        path.parent.mkdir(exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(record, allow_nan=False))
+        tmp.replace(path)
+    except (OSError, ValueError):
+        pass
+
+
+def read_records(folder: Path) -> dict[str, dict]:
+    """The progress records of a run folder (label -> record); an unreadable one is skipped
+    (it is being replaced, or it is not a record: the reader shows what it can)."""
+    out = {}
+    for p in sorted((Path(folder) / RECORDS).glob("*.json")):
+        try:
+            record = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, ValueError):
+            continue
+        if isinstance(record, dict) and record.get("label") == p.stem:
+            out[p.stem] = record
+    return out
+
+
+def _finite(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
 def _fmt(seconds: float) -> str:
     return _fmt_time(seconds) if math.isfinite(seconds) else "?"
 
@@ -90,6 +133,9 @@ class StudyProgress:
         Where to write; a terminal gets a live ``rich`` bar, anything else plain lines.
     interrupt
         The Ctrl-C flag checked after each generation.
+    record
+        The progress record to write after each generation (``progress/<label>.json`` of
+        the run folder; None: none).
     """
 
     def __init__(
@@ -98,6 +144,7 @@ class StudyProgress:
         store: Path,
         stream: TextIO | None = sys.stderr,
         interrupt: Interrupt | None = None,
+        record: Path | None = None,
     ):
         self.label = label
         self.store = Path(store)
@@ -105,6 +152,8 @@ class StudyProgress:
         self.interrupt = interrupt
         self.rows_at_start = _store_rows(self.store)
         self.lines: list[str] = []
+        self.record = None if record is None else Path(record)
+        self.history: list[dict] | None = None  # the record's, read on the first generation
         self._bar = None
         if stream is not None and stream.isatty():
             from rich.console import Console
@@ -136,6 +185,7 @@ class StudyProgress:
         info = f"evaluations {evaluations}  failures {failures}  store hits {hits}  best {best_s}"
         text = f"{self.label}: generation {step}/{total}  {info}  eta {_fmt(eta)}"
         self.lines.append(text)
+        self._write(step, total, evaluations, failures, hits, best, elapsed, eta)
         if self._bar is not None:
             if not self._bar.task_ids:
                 self._bar.start()
@@ -150,6 +200,39 @@ class StudyProgress:
             if self._bar is not None:
                 self._bar.stop()
             raise StudyInterrupted(self.label, step)
+
+    def _write(self, step, total, evaluations, failures, hits, best, elapsed, eta) -> None:
+        if self.record is None:
+            return
+        if self.history is None:  # a resumed run: keep the generations before this one
+            old = read_records(self.record.parent.parent).get(self.label, {})
+            self.history = [h for h in old.get("history", []) if h.get("generation", 0) < step]
+        self.history.append(
+            {
+                "generation": step,
+                "evaluations": evaluations,
+                "failures": failures,
+                "best": _finite(best),
+                "time": time.time(),
+            }
+        )
+        write_record(
+            self.record,
+            {
+                "label": self.label,
+                "generation": step,
+                "total": total,
+                "evaluations": evaluations,
+                "failures": failures,
+                "store_hits": hits,
+                "best": _finite(best),
+                "elapsed": _finite(elapsed),
+                "eta": _finite(eta),
+                "updated": time.time(),
+                "pid": os.getpid(),
+                "history": self.history,
+            },
+        )
 
     def message(self, text: str) -> None:
         self.lines.append(f"{self.label}: {text}")

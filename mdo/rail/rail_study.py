@@ -44,7 +44,7 @@ from railmdo.mdo.checkpoint import FolderLock, UnreadableCheckpointError
 from railmdo.mdo.formulations import Hybrid
 from railmdo.mdo.islands import Migration
 from railmdo.mdo.rail.disciplines import CRITERIA, SENSES, UNITS
-from railmdo.mdo.rail.progress import Interrupt, StudyProgress
+from railmdo.mdo.rail.progress import RECORDS, Interrupt, StudyProgress
 from railmdo.mdo.rail.studyfile import StudyFile, StudyFileError, load_study, parse_study
 from railmdo.mdo.results import ResultFormatError, StudyResult
 from railmdo.mdo.runner import NominalDesignError
@@ -464,9 +464,14 @@ class RailStudy:
         return self.results
 
     def _run_one(self, spec: RunSpec, resume: bool) -> StudyResult:
-        sink = None
-        if self.progress is not None:
-            sink = StudyProgress(spec.label, self.folder / STORE, self.progress, self.interrupt)
+        # a sink even when silent: it writes the run's progress record (railmdo serve)
+        sink = StudyProgress(
+            spec.label,
+            self.folder / STORE,
+            self.progress,
+            self.interrupt if self.progress is not None else None,
+            record=self.folder / RECORDS / f"{spec.label}.json",
+        )
         opt = self.optimizer()
         variables = nominal = None
         if spec.kind in ("weights", "polish"):
@@ -495,8 +500,7 @@ class RailStudy:
                 for v in self.variables()
             ]
             nominal = parent.nominal  # normalized at the true nominal design, not the start
-        if sink is not None:
-            sink.note(f"starting ({spec.kind}, {opt.name})")
+        sink.note(f"starting ({spec.kind}, {opt.name})")
         study = self.core_study(
             spec, utility, opt, variables=variables, nominal=nominal, progress=sink
         )
@@ -517,8 +521,7 @@ class RailStudy:
                 "criteria; fix the vehicle or the study's options (`railmdo check` on the "
                 "study file evaluates the nominal design)"
             ) from None
-        if sink is not None:
-            sink.close()
+        sink.close()
         self._save(spec, result)
         return result
 
