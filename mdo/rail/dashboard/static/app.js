@@ -96,6 +96,9 @@ function render() {
   const status = state.owner ? "running" : allDone ? "finished" : "stopped";
   const badge = document.getElementById("study-status");
   badge.textContent = status;
+  // every run done, the study still holding its folder: the report's full analyses
+  document.getElementById("phase").textContent =
+    state.owner && allDone ? "every run finished; writing the report (full analyses of the nominal and best designs)" : "";
   badge.className = `badge ${status}`;
   badge.title = state.owner || "";
   const c = state.counts;
@@ -142,7 +145,12 @@ function renderRuns() {
   box.append(el("ul", {}, reasons.map(([k, n]) => el("li", { text: `${n} x ${k}` }))));
 }
 
+let convergenceKey = "";
+
 function renderConvergence() {
+  const key = JSON.stringify(state.history);
+  if (key === convergenceKey) return;
+  convergenceKey = key;
   const byRun = new Map();
   for (const h of state.history) {
     if (!byRun.has(h.run)) byRun.set(h.run, { x: [], y: [] });
@@ -192,7 +200,28 @@ function scatterTraces(x, y) {
   return traces;
 }
 
+let scatterKey = "";
+const ranges = {};
+
+// An axis range that only grows, in steps of a fifth of the data's span: points arriving
+// inside it leave the axes (and the marker under the pointer) where they are.
+function steadyRange(key, values) {
+  const v = values.filter((x) => typeof x === "number" && Number.isFinite(x));
+  if (!v.length) return undefined;
+  const lo = Math.min(...v), hi = Math.max(...v);
+  const r = ranges[key];
+  if (r && lo >= r[0] && hi <= r[1]) return r;
+  const pad = 0.2 * (hi - lo || Math.abs(hi) || 1);
+  ranges[key] = [Math.min(lo - pad, r ? r[0] : Infinity), Math.max(hi + pad, r ? r[1] : -Infinity)];
+  return ranges[key];
+}
+
 function renderScatters() {
+  // redraw only when what is drawn changed (a redraw under the pointer can swallow a click)
+  const key = [designs.size, lastId, state.ep.join(), JSON.stringify(state.bests), state.nominal,
+    selected.a && selected.a.hash, selected.b && selected.b.hash].join("|");
+  if (key === scatterKey) return;
+  scatterKey = key;
   const box = document.getElementById("scatters");
   state.study.pairs.forEach(([x, y], i) => {
     let div = document.getElementById(`scatter-${i}`);
@@ -201,9 +230,11 @@ function renderScatters() {
       box.append(div);
     }
     const yc = criterion(y);
-    Plotly.react(div, scatterTraces(x, y), {
+    const traces = scatterTraces(x, y);
+    Plotly.react(div, traces, {
       title: { text: `${yc.short} (${yc.unit}) vs ${x === "id" ? "design" : `${criterion(x).short} (${criterion(x).unit})`}` },
-      xaxis: { title: { text: axisTitle(x) } }, yaxis: { title: { text: axisTitle(y) } },
+      xaxis: { title: { text: axisTitle(x) }, range: steadyRange(`${i}x`, traces.flatMap((t) => t.x)) },
+      yaxis: { title: { text: axisTitle(y) }, range: steadyRange(`${i}y`, traces.flatMap((t) => t.y)) },
       margin: { l: 60, r: 10, t: 40, b: 45 }, uirevision: "keep", hovermode: "closest",
       legend: { font: { size: 10 } },
     }, { displaylogo: false, responsive: true });
