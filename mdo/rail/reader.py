@@ -101,6 +101,10 @@ class StudyReader:
         self._index: dict[str, int] = {}  # design hash -> position in _rows
         self._results_key: tuple = ()
         self._results: dict = {}
+        self._nominal_at: int | None = None
+        self._version = 0  # bumped whenever rows are read: the key of the caches below
+        self._ep: tuple[int, list[str]] = (-1, [])
+        self._live_bests: tuple[tuple, dict[str, str]] = ((), {})
 
     # -- the store -------------------------------------------------------------------------
     def _connect(self) -> sqlite3.Connection | None:
@@ -136,6 +140,8 @@ class StudyReader:
             )
             with closing(db):
                 rows = db.execute(sql, (last,)).fetchall()
+            if rows:
+                self._version += 1
             for r in rows:
                 d = StoredDesign(int(r[0]), float(r[1] or 0.0), _row(r[2:]))
                 at = self._index.get(d.evaluation.design_hash)
@@ -168,18 +174,28 @@ class StudyReader:
 
     def ep_hashes(self) -> list[str]:
         """Hashes of the EP-optimal (non-dominated) feasible designs, in insertion order."""
-        pool = [d.evaluation for d in self.stored() if self.feasible(d.evaluation)]
-        if not pool:
-            return []
-        sign = np.array([-1.0 if self.senses[c] == "max" else 1.0 for c in self.criteria])
-        pts = np.array([[e.outputs[c] for c in self.criteria] for e in pool]) * sign
-        mask = non_dominated_mask(pts)
-        return [e.design_hash for e, keep in zip(pool, mask, strict=True) if keep]
+        stored = self.stored()
+        version = self._version
+        if self._ep[0] == version:
+            return list(self._ep[1])
+        pool = [d.evaluation for d in stored if self.feasible(d.evaluation)]
+        hashes: list[str] = []
+        if pool:
+            sign = np.array([-1.0 if self.senses[c] == "max" else 1.0 for c in self.criteria])
+            pts = np.array([[e.outputs[c] for c in self.criteria] for e in pool]) * sign
+            mask = non_dominated_mask(pts)
+            hashes = [e.design_hash for e, keep in zip(pool, mask, strict=True) if keep]
+        self._ep = (version, hashes)
+        return list(hashes)
 
     def nominal(self) -> StoredDesign | None:
         """The nominal design's stored row (every variable at its nominal value)."""
-        for d in self.stored():
+        stored = self.stored()
+        if self._nominal_at is not None and self._nominal_at < len(stored):
+            return stored[self._nominal_at]
+        for i, d in enumerate(stored):
             if d.evaluation.design == self._nominal_design:
+                self._nominal_at = i  # rows keep their place (a replaced row too)
                 return d
         return None
 
@@ -211,10 +227,13 @@ class StudyReader:
         done = {label: r for label, (_, r) in self.results().items()}
         out = {k: e.design_hash for k, e in report.best_evaluations(self.study, done).items()}
         nominal = self.nominal_criteria()
-        for run in self.runs_list():
-            if run["status"] not in ("running", "interrupted") or not nominal:
-                continue
-            spec = next(s for s in self.plan if s.label == run["label"])
+        live = [r["label"] for r in self.runs_list() if r["status"] in ("running", "interrupted")]
+        key = (self._version, tuple(live), tuple(sorted(nominal.items())))
+        if self._live_bests[0] == key:
+            return {**out, **self._live_bests[1]}
+        found: dict[str, str] = {}
+        for label in live if nominal else []:
+            spec = next(s for s in self.plan if s.label == label)
             if spec.kind == "weights":
                 u = self.study.weighted_sum(spec.weights)
             elif spec.kind == "utopia":
@@ -230,8 +249,9 @@ class StudyReader:
                 if self.feasible(d.evaluation)
             ]
             if scored:
-                out[spec.label] = min(scored)[1]
-        return out
+                found[label] = min(scored)[1]
+        self._live_bests = (key, found)
+        return {**out, **found}
 
     # -- the runs --------------------------------------------------------------------------
     def owner(self) -> str | None:

@@ -215,8 +215,9 @@ def test_the_page_follows_a_running_study(study, browser):
     folder, run = study
     serve, url = serve_cli(folder)
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
-    errors = []
+    errors, requests = [], []
     page.on("pageerror", lambda e: errors.append(str(e)))
+    page.on("request", lambda r: requests.append(r.url))
     try:
         page.goto(url + "?interval=300")
         wait_for(page, "() => Number(document.getElementById('design-count').textContent) > 0")
@@ -247,6 +248,9 @@ def test_the_page_follows_a_running_study(study, browser):
         click_until_shown(page, target)
         check_panel(page, "a", target, rows[target])
         assert errors == []
+        # offline: every request went to the dashboard itself (plotly.min.js included)
+        assert "/static/plotly.min.js" in {u[len(url) - 1 :] for u in requests}
+        assert [u for u in requests if not u.startswith(url)] == []
     finally:
         page.close()
         serve.terminate()

@@ -126,6 +126,7 @@ function renderRuns() {
       String(r.failures),
       String(r.store_hits),
       fmt(r.best_utility, 6),
+      fmtTime(r.elapsed_s),
       r.status === "running" ? fmtTime(r.eta_s) : r.status === "finished" ? "done" : "–",
     ]);
     tr.dataset.run = r.label;
