@@ -1,11 +1,12 @@
 """The dashboard's HTTP server: the standard library's ``ThreadingHTTPServer``.
 
-Why the standard library: the dashboard serves one page, three static files and four JSON
-routes, to one user on their own machine; ``http.server`` does that with no dependency, no
-event loop to share with the study's process pool, and nothing to configure. An ASGI stack
-(starlette/fastapi + uvicorn) would add three packages for routing this module does in a
-table. ``http.server`` is not meant to face the internet, which is why the default address is
-the loopback one and opening it wider is the user's explicit choice (``--host``), warned.
+Why the standard library: the dashboard serves one page, two static files, plotly's script and
+three JSON routes, to one user on their own machine; ``http.server`` does that with no
+dependency, no event loop to share with the study's process pool, and nothing to configure.
+An ASGI stack (starlette/fastapi + uvicorn) would add three packages for routing this module
+does in a table. ``http.server`` is not meant to face the internet, which is why the default
+address is the loopback one and opening it wider is the user's explicit choice (``--host``),
+warned.
 
 Security, by construction:
 
