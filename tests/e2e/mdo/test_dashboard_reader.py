@@ -111,3 +111,47 @@ def test_a_folder_that_is_not_a_run_folder_is_refused(tmp_path):
         StudyReader(tmp_path)
     with pytest.raises(RunFolderError, match="does not exist"):
         StudyReader(tmp_path / "none")
+
+
+def test_failures_by_reason_infeasible_designs_and_the_ep_set(folder):
+    """A stability-only study's store with a feasible nominal, an infeasible design (unstable
+    at the lowest speed), two failures of one reason and a better design."""
+    from railmdo.mdo.rail.dashboard import make_server
+    from railmdo.mdo.store import Evaluation, EvaluationStore
+
+    nominal = {v.name: v.nominal for v in RailStudy.from_folder(folder).design_space.variables}
+
+    def ok(k1x, vc, growth):
+        outputs = {"critical_speed": vc, "growth_at_min_speed": growth}
+        return Evaluation({**nominal, "k1x": k1x}, outputs)
+
+    rows = [
+        ok(nominal["k1x"], 84.0, -0.5),
+        ok(3.0e7, 99.0, 0.2),  # unstable at the lowest speed: infeasible
+        Evaluation({**nominal, "k1x": 3.1e7}, None, "failed", "stability: no root at 12.5 m/s"),
+        Evaluation({**nominal, "k1x": 3.2e7}, None, "failed", "stability: no root at 80.1 m/s"),
+        ok(3.3e7, 95.0, -0.1),
+    ]
+    with EvaluationStore(folder / "store.sqlite") as store:
+        store.put_many("model", rows)
+    r = StudyReader(folder)
+    d = r.designs()
+    assert list(d["feasible"]) == [True, False, False, False, True]
+    assert list(d["ep_optimal"]) == [False, False, False, False, True]  # max V_c, feasible
+    assert r.nominal_criteria() == {"critical_speed": 84.0}
+    failed = r.design(d["design_hash"][2])
+    assert failed["status"] == "failed" and failed["error"] == "stability: no root at 12.5 m/s"
+    assert failed["criteria"][0]["value"] is None
+    best = r.design(d["design_hash"][4])
+    assert best["criteria"][0]["change_pct"] == pytest.approx(100 * 11 / 84)
+    assert best["criteria"][0]["better"] is True
+    k1x = next(v for v in best["variables"] if v["name"] == "k1x")
+    assert k1x["position"] == pytest.approx((3.3e7 - k1x["lower"]) / (k1x["upper"] - k1x["lower"]))
+    server = make_server(folder, port=0)
+    try:
+        state = server.state()
+    finally:
+        server.server_close()
+    assert state["failures"] == {"stability: no root at # m/s": 2}
+    assert state["counts"] == {"designs": 5, "ok": 3, "failed": 2, "feasible": 2, "ep": 1}
+    assert state["study"]["pairs"] == [["id", "critical_speed"]]  # one criterion
