@@ -112,11 +112,16 @@ class StudyReader:
         if not path.is_file():
             return None  # the study has not made it yet
         uri = path.as_uri() + "?mode=ro"
+        db = None
         try:
             db = sqlite3.connect(uri, uri=True, timeout=5)
             db.execute("SELECT 1 FROM evaluations LIMIT 1")
             return db
-        except sqlite3.OperationalError:
+        except sqlite3.OperationalError as exc:
+            if db is not None:
+                db.close()
+            if "no such table" in str(exc):
+                return None  # the study is creating the store this moment
             # a folder this user cannot write (an archived run): SQLite cannot make the WAL
             # index there, and nobody can be writing it: read the file as it is
             if os.access(self.folder, os.W_OK):

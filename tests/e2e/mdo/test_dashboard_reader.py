@@ -57,6 +57,11 @@ def test_a_new_folder_has_pending_runs_and_no_designs(folder):
     assert r.owner() is None
 
 
+def test_a_store_being_created_reads_as_empty(folder):
+    (folder / "store.sqlite").write_bytes(b"")  # made, its schema not yet written
+    assert StudyReader(folder).refresh() == 0
+
+
 def test_a_running_study_shows_its_run_generation_and_eta(folder):
     progress(folder, "w1-1-1", 3)
     lock(folder, os.getpid())  # this process: alive
