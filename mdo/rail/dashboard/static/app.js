@@ -188,7 +188,9 @@ function scatterTraces(x, y) {
   if (nominal) traces.push(pick([nominal], "nominal", { size: 15, color: "black", symbol: "star" }));
   Object.entries(state.bests).forEach(([label, hash], i) => {
     const d = designs.get(hash);
-    if (d) traces.push(pick([d], `best ${label}`, {
+    const run = state.runs.find((r) => r.label === label);
+    const name = run && run.status !== "finished" ? `best so far ${label}` : `best ${label}`;
+    if (d) traces.push(pick([d], name, {
       size: 13, symbol: "diamond", color: COLOURS[i % COLOURS.length], line: { width: 1, color: "black" },
     }));
   });
