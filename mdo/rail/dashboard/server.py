@@ -221,7 +221,7 @@ class Handler(BaseHTTPRequestHandler):
         try:
             if path in _STATIC:
                 name, ctype = _STATIC[path]
-                body = (resources.files(__package__) / "static" / name).read_bytes()
+                body = (resources.files(__package__) / name).read_bytes()
                 self._send(200, body, ctype)
             elif path == "/static/plotly.min.js":
                 self._send(
