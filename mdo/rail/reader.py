@@ -386,15 +386,16 @@ class StudyReader:
             if spec.label in results:
                 r = results[spec.label][1]
                 offset = len(r.evaluations) - sum(h.new for h in r.history)  # the nominal
-                designs = offset
+                designs, failures = offset, 0
                 for h in r.history:
                     designs += h.new
+                    failures += h.failures
                     out.append(
                         {
                             "run": spec.label,
                             "generation": h.generation,
                             "designs": designs,
-                            "failures": h.failures,
+                            "failures": failures,
                             "best_utility": _finite(h.best_score),
                         }
                     )
@@ -412,9 +413,8 @@ class StudyReader:
         return out
 
     def history(self):
-        """Convergence per run as a DataFrame: run, generation, designs (the run's designs
-        so far), failures (cumulative for a running run, per generation for a finished
-        one, as each source records them), best_utility (dimensionless)."""
+        """Convergence per run as a DataFrame: run, generation, designs and failures (the
+        run's so far), best_utility (the best penalized utility so far, dimensionless)."""
         import pandas as pd
 
         cols = ["run", "generation", "designs", "failures", "best_utility"]

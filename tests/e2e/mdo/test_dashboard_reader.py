@@ -155,8 +155,11 @@ def test_failures_by_reason_infeasible_designs_and_the_ep_set(folder):
     server = make_server(folder, port=0)
     try:
         state = server.state()
+        since = server.designs(since=2)  # what a page that has read rows 1-2 asks next
     finally:
         server.server_close()
+    assert [row[0] for row in since["rows"]] == [3, 4, 5] and since["last_id"] == 5
+    assert since["rows"][2][1:] == [d["design_hash"][4], "ok", True, 95.0]
     assert state["failures"] == {"stability: no root at # m/s": 2}
     assert state["counts"] == {"designs": 5, "ok": 3, "failed": 2, "feasible": 2, "ep": 1}
     assert state["study"]["pairs"] == [["id", "critical_speed"]]  # one criterion
