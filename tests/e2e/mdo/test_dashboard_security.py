@@ -186,3 +186,11 @@ def test_serve_prints_the_address_and_warns_for_a_wider_host(
     assert bool(warning) == warned
     if warned:
         assert warning[0].startswith("railmdo: warning: --host 0.0.0.0:")
+
+
+def test_serve_without_plotly_says_what_to_install(folder, capsys, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "plotly", None)  # as if plotly were not installed
+    code = main(["serve", str(folder), "--port", "0"])
+    one_line_error(capsys, code, "needs plotly", "pip install 'railmdo[dashboard]'")
