@@ -29,6 +29,7 @@ shifts the bump-stop force table with it (the table describes contact beyond the
 
 from __future__ import annotations
 
+import itertools
 import math
 import numbers
 from collections.abc import Mapping, Sequence
@@ -248,6 +249,43 @@ def check_names(names: Sequence[str]) -> tuple[str, ...]:
     return names
 
 
+def _own_bounds(
+    name: str, spec: VariableSpec, nominal: float, bound: float | Sequence[float]
+) -> tuple[float, float]:
+    """A variable's own bounds (SI) from a fraction or ``(lower, upper)``, checked."""
+    if isinstance(bound, numbers.Real) and not isinstance(bound, bool):
+        if not 0.0 < bound < 1.0:
+            raise VehicleError(
+                f"bounds.{name}: a fraction must be > 0 and < 1 (got {bound!r}); or give "
+                f"[lower, upper] in {spec.unit}"
+            )
+        lo, hi = sorted((nominal * (1 - bound), nominal * (1 + bound)))
+    else:
+        pair = tuple(bound) if isinstance(bound, (list, tuple)) else ()
+        if not (
+            len(pair) == 2
+            and all(isinstance(b, numbers.Real) and not isinstance(b, bool) for b in pair)
+            and all(math.isfinite(b) for b in pair)
+            and pair[0] < pair[1]
+        ):
+            raise VehicleError(
+                f"bounds.{name}: must be a fraction 0 < f < 1 or [lower, upper] {spec.unit} "
+                f"with lower < upper, finite (got {bound!r})"
+            )
+        lo, hi = float(pair[0]), float(pair[1])
+    if not lo <= nominal <= hi:
+        raise VehicleError(
+            f"bounds.{name}: [{lo:g}, {hi:g}] {spec.unit} must contain the nominal value "
+            f"{nominal:g} {spec.unit} (criteria are normalized there)"
+        )
+    if spec.second_moment and lo <= 0.0:
+        raise VehicleError(
+            f"bounds.{name}: a second moment of mass must stay > 0 (lower {lo:g} {spec.unit}); "
+            "every S > 0 is a possible body"
+        )
+    return lo, hi
+
+
 class DesignSpace:
     """The design variables of a study around a nominal vehicle, and the map to vehicles.
 
@@ -260,10 +298,23 @@ class DesignSpace:
     names
         Variables from :data:`NAMES` (default: all 29) or :data:`PAPER_NAMES`, in the order of
         the design vector; a car body's S and I variables cannot be mixed.
+    bounds
+        Per-variable bounds instead of ``bound_fraction``: name -> a fraction ``f``
+        (``nominal * (1 -+ f)``, 0 < f < 1) or ``(lower, upper)`` in the variable's SI unit,
+        around the nominal. Bounds that would allow an impossible vehicle are refused
+        (:class:`~railmdo.vehiclemodels.vehicle.VehicleError` naming ``bounds.<name>`` and the
+        allowed range), never clipped: a body's only varied principal moment beyond the
+        triangle inequality, a second moment of mass <= 0, or a bound at which the vehicle
+        (the others at nominal) breaks a field's declared range. The global
+        ``bound_fraction`` keeps its documented clipping to the triangle inequality.
     """
 
     def __init__(
-        self, nominal: Vehicle, bound_fraction: float = 0.2, names: Sequence[str] | None = None
+        self,
+        nominal: Vehicle,
+        bound_fraction: float = 0.2,
+        names: Sequence[str] | None = None,
+        bounds: Mapping[str, float | Sequence[float]] | None = None,
     ) -> None:
         if not isinstance(nominal, Vehicle):
             raise VehicleError(
@@ -284,6 +335,13 @@ class DesignSpace:
                 f"(got {names!r})"
             )
         names = check_names(NAMES if names is None else names)
+        bounds = dict(bounds or {})
+        outside = [n for n in bounds if n not in names]
+        if outside:
+            raise VehicleError(
+                f"bounds.{outside[0]}: not a design variable of this space; allowed: "
+                f"{', '.join(names)}"
+            )
         # body -> the variables that set one of its principal moments directly
         by_principal = _principal_variables(names)
         self.nominal_vehicle = nominal
@@ -299,16 +357,55 @@ class DesignSpace:
                     f"design variable {n}: its nominal value ({spec.paths[0]}) is 0, so "
                     f"+/-{bound_fraction:.0%} bounds would be empty; leave it out with names=..."
                 )
-            lo, hi = sorted((value * (1 - bound_fraction), value * (1 + bound_fraction)))
+            if n in bounds:
+                lo, hi = _own_bounds(n, spec, value, bounds[n])
+            else:
+                lo, hi = sorted((value * (1 - bound_fraction), value * (1 + bound_fraction)))
             if by_principal.get(_body(spec)) == [n]:
                 # the body's only varied moment: keep the box within the triangle inequality
                 t_lo, t_hi = _triangle_bounds(base, spec)
+                if n in bounds and (lo < t_lo * (1 - 1e-12) or hi > t_hi * (1 + 1e-12)):
+                    raise VehicleError(
+                        f"bounds.{n}: [{lo:g}, {hi:g}] {spec.unit} allows bodies that break the "
+                        f"triangle inequality of principal moments; allowed within "
+                        f"[{t_lo:g}, {t_hi:g}] {spec.unit} (the body's other moments fixed)"
+                    )
                 lo, hi = max(lo, t_lo), min(hi, t_hi)
             variables.append(
                 DesignVariable(n, spec.unit, spec.group, value, lo, hi, spec.description)
             )
         self.variables: tuple[DesignVariable, ...] = tuple(variables)
         self._by_name = {v.name: v for v in self.variables}
+        for n in bounds:
+            self._check_corners(n)
+
+    def _check_corners(self, name: str) -> None:
+        """Refuse own bounds of ``name`` that allow an impossible vehicle: every corner of the
+        box of the variables checked together with it (its body section's variables, and the
+        three masses, which set the wheel load of the Hertz check) must be a vehicle; the
+        default box of the presets passes this (``tests/unit/vehiclemodels/test_design.py``)."""
+        v = self._by_name[name]
+        section = _body(_BY_NAME[name])
+        masses = ("m_carbody", "m_bogie", "m_wheelset")
+        group = [
+            w
+            for w in self.variables
+            if w.name != name
+            and (_body(_BY_NAME[w.name]) == section or (name in masses and w.name in masses))
+        ]
+        for which, x in (("lower", v.lower), ("upper", v.upper)):
+            for corner in itertools.product(*((w.lower, w.upper) for w in group)):
+                values = {name: x, **{w.name: c for w, c in zip(group, corner, strict=True)}}
+                try:
+                    self.vehicle(values, check_bounds=False)
+                except VehicleError as exc:
+                    others = ", ".join(
+                        f"{w.name} = {c:g}" for w, c in zip(group, corner, strict=True)
+                    )
+                    raise VehicleError(
+                        f"bounds.{name}: the {which} bound {x:g} {v.unit} allows an impossible "
+                        f"vehicle{' (with ' + others + ')' if others else ''}: {exc}"
+                    ) from None
 
     @property
     def names(self) -> tuple[str, ...]:

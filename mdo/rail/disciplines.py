@@ -73,6 +73,12 @@ class _VehicleDiscipline:
     variables: tuple[str, ...]
     bound_fraction: float = 0.2
     backend: str = "exudyn"
+    #: (name, lower, upper) SI of the variables with their own bounds (the study file's
+    #: ``[design] bounds``); the others are +/- bound_fraction of nominal.
+    bounds: tuple[tuple[str, float, float], ...] = ()
+    #: (output, "max" | "min", limit) of the study file's ``[constraints]`` on this
+    #: discipline's named outputs (:mod:`railmdo.mdo.rail.outputs`), each one more constraint.
+    limits: tuple[tuple[str, str, float], ...] = ()
 
     @property
     def design_inputs(self) -> tuple[str, ...]:
@@ -80,6 +86,23 @@ class _VehicleDiscipline:
 
     coupling_inputs: tuple[str, ...] = field(default=(), init=False)
     coupling_outputs: tuple[str, ...] = field(default=(), init=False)
+
+    def _declare_limits(self) -> None:
+        """Add a constraint ``g <= 0`` per limit to the declared constraints."""
+        from railmdo.mdo.rail.outputs import constraint_name
+
+        object.__setattr__(self, "bounds", tuple(tuple(b) for b in self.bounds))
+        object.__setattr__(self, "limits", tuple(tuple(lim) for lim in self.limits))
+        names = tuple(constraint_name(*lim) for lim in self.limits)
+        object.__setattr__(self, "constraints", tuple(self.constraints) + names)
+
+    def limit_outputs(self, result) -> dict[str, float]:
+        """The constraints of this discipline's limits from its full result."""
+        if not self.limits:
+            return {}
+        from railmdo.mdo.rail.outputs import constraint_outputs
+
+        return constraint_outputs(self.limits, result)
 
     def __setstate__(self, state):
         # unpickled in a worker process: ignore Ctrl-C from here on (see above)
@@ -95,7 +118,7 @@ class _VehicleDiscipline:
             If this process cannot set them up (the backend or its engine is missing here,
             ...): the same for every design, so never recorded as a design's result.
         """
-        key = (self.vehicle.name, self.variables, self.bound_fraction, self.backend)
+        key = (self.vehicle.name, self.variables, self.bound_fraction, self.bounds, self.backend)
         found = _SESSIONS.get(key)
         if found is None or found[0] is not self.vehicle:
             try:
@@ -103,7 +126,8 @@ class _VehicleDiscipline:
                 from railmdo.vehiclemodels.design import DesignSpace
 
                 _ignore_interrupt_in_worker()
-                space = DesignSpace(self.vehicle, self.bound_fraction, self.variables)
+                own = {n: (lo, hi) for n, lo, hi in self.bounds}
+                space = DesignSpace(self.vehicle, self.bound_fraction, self.variables, own)
                 found = (self.vehicle, space, get_backend(self.backend))
             except Exception as exc:  # noqa: BLE001 - whatever it is, it is not the design's
                 raise EnvironmentFailure(
@@ -162,6 +186,7 @@ class StabilityDiscipline(_VehicleDiscipline):
     def __post_init__(self):
         if self.options.track_modes:  # the optimizer's fast path: no root-locus tracking
             object.__setattr__(self, "options", replace(self.options, track_modes=False))
+        self._declare_limits()
 
     def evaluate(self, inputs: Mapping[str, float]) -> dict[str, float]:
         from railmdo.vehiclemodels.stability import critical_speed
@@ -175,7 +200,11 @@ class StabilityDiscipline(_VehicleDiscipline):
         if result.indeterminate:  # no number to optimize on: recorded with the reason
             raise AnalysisError(inputs, f"{self.name}: {result.summary().splitlines()[-1]}")
         growth = float(result.growth_rates[0])  # per mode, the rule that defines V_c
-        return {"critical_speed": reported_critical_speed(result), "growth_at_min_speed": growth}
+        return {
+            "critical_speed": reported_critical_speed(result),
+            "growth_at_min_speed": growth,
+            **self.limit_outputs(result),
+        }
 
 
 @dataclass(frozen=True)
@@ -194,6 +223,7 @@ class RideDiscipline(_VehicleDiscipline):
     def __post_init__(self):
         if isinstance(self.options, Mapping):
             object.__setattr__(self, "options", tuple(sorted(self.options.items())))
+        self._declare_limits()
 
     def ride_options(self):
         from railmdo.vehiclemodels.ride import RideOptions
@@ -209,7 +239,7 @@ class RideDiscipline(_VehicleDiscipline):
             result = ride_quality(vehicle, backend, self.ride_options())
         except Exception as exc:  # noqa: BLE001
             raise _failure(self.name, inputs, exc) from exc
-        return {"ride_index": float(result.ride_index)}
+        return {"ride_index": float(result.ride_index), **self.limit_outputs(result)}
 
 
 _NOMINAL_CURVING: dict[tuple, Any] = {}  # per process: nominal CurvingResult by configuration
@@ -249,6 +279,7 @@ class CurvingDiscipline(_VehicleDiscipline):
             value = getattr(self, f)
             if isinstance(value, Mapping):
                 object.__setattr__(self, f, tuple(sorted(value.items())))
+        self._declare_limits()
 
     def curve_case(self):
         from railmdo.vehiclemodels.track import CurveCase
@@ -296,7 +327,7 @@ class CurvingDiscipline(_VehicleDiscipline):
             raise _failure(self.name, inputs, exc) from exc
         if not math.isfinite(cp):
             raise AnalysisError(inputs, f"curving: non-finite curving index {cp}")
-        return {"curving_index": cp}
+        return {"curving_index": cp, **self.limit_outputs(result)}
 
 
 DISCIPLINES = {

@@ -213,10 +213,7 @@ class RailStudy:
 
     @cached_property
     def design_space(self):
-        from railmdo.vehiclemodels.design import DesignSpace
-
-        d = self.config.design
-        return DesignSpace(self.vehicle, d.bound_fraction, d.names)
+        return self.config.design_space(self.vehicle)  # own bounds and fixed variables too
 
     def variables(self) -> list[DesignVariable]:
         """The core's design variables (SI units), from the vehicle's design space."""
@@ -234,22 +231,34 @@ class RailStudy:
         )
 
         c = self.config
+        from railmdo.mdo.rail.outputs import limits_of
+
+        own = [v for v in self.design_space.variables if v.name in c.design.bounds]
         common = dict(
             vehicle=self.vehicle,
             variables=self.design_space.names,
             bound_fraction=c.design.bound_fraction,
             backend=c.execution.backend,
+            bounds=tuple((v.name, v.lower, v.upper) for v in own),
         )
         out = []
         if "stability" in c.disciplines:
-            out.append(StabilityDiscipline(**common, options=c.stability.options()))
+            out.append(
+                StabilityDiscipline(
+                    **common,
+                    options=c.stability.options(),
+                    limits=limits_of(c.limits(), "stability"),
+                )
+            )
         if "ride" in c.disciplines:
-            out.append(RideDiscipline(**common, options=c.ride.options))
+            limits = limits_of(c.limits(), "ride")
+            out.append(RideDiscipline(**common, options=c.ride.options, limits=limits))
         if "curving" in c.disciplines:
             cv = c.curving
             out.append(
                 CurvingDiscipline(
                     **common,
+                    limits=limits_of(c.limits(), "curving"),
                     case=cv.case,
                     speed=cv.speed,
                     options=cv.options,

@@ -18,6 +18,8 @@ Shipped study files live in the top-level ``studies/`` folder (installed as the 
 from __future__ import annotations
 
 import dataclasses
+import math
+import re
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -60,6 +62,17 @@ class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _is_bound(b) -> bool:
+    """A fraction 0 < f < 1, or a list [lower, upper] of finite numbers, lower < upper."""
+    if _is_number(b):
+        return 0.0 < b < 1.0
+    return isinstance(b, list) and len(b) == 2 and all(map(_is_number, b)) and b[0] < b[1]
+
+
 class DesignSection(_Section):
     """Which design variables, and their bounds as +/- a fraction of the nominal value."""
 
@@ -70,6 +83,16 @@ class DesignSection(_Section):
         '"table1" (the ten Table I suspension variables) or names',
     )
     bound_fraction: float = Field(0.2, gt=0.0, lt=1.0, description="bounds nominal*(1 -+ f)")
+    # a TOML array is a list: the pair's shape is not strict, its entries are
+    bounds: dict[str, Any] = Field(  # checked by _own (one message instead of a union's two)
+        default_factory=dict,
+        description="name -> own fraction f (nominal*(1 -+ f)) or [lower, upper] in SI units",
+    )
+    fixed: Any = Field(  # checked by _fixed (one message instead of a union's two)
+        default_factory=list,
+        description="variables held constant: names (at the vehicle's value) or name -> value "
+        "(SI; the nominal design has it too)",
+    )
 
     @field_validator("variables")
     @classmethod
@@ -89,15 +112,84 @@ class DesignSection(_Section):
             raise ValueError(str(exc)) from None
         return v
 
+    @field_validator("fixed")
+    @classmethod
+    def _fixed(cls, v):
+        if isinstance(v, list) and all(isinstance(n, str) for n in v):
+            return v
+        if isinstance(v, dict):
+            bad = [n for n, x in v.items() if not _is_number(x)]
+            if not bad:
+                return {n: float(x) for n, x in v.items()}
+            raise ValueError(f"{bad[0]}: must be a finite number in SI units (got {v[bad[0]]!r})")
+        raise ValueError(
+            "must be a list of variable names (held at the vehicle's value) or a table "
+            "name -> value"
+        )
+
+    @model_validator(mode="after")
+    def _own(self):
+        fixed = self.fixed_names
+        unknown = [n for n in fixed if n not in ALL_NAMES]
+        if unknown:
+            raise ValueError(
+                f"fixed.{unknown[0]}: not a design variable; allowed: {', '.join(ALL_NAMES)}"
+            )
+        if isinstance(self.variables, list):
+            both = [n for n in fixed if n in self.variables]
+            if both:
+                raise ValueError(
+                    f"fixed.{both[0]}: also in design.variables; a variable is varied or fixed, "
+                    "not both"
+                )
+        if not self.names:
+            raise ValueError("fixed: every design variable is fixed; leave at least one varied")
+        for n, b in self.bounds.items():
+            if n in fixed:
+                raise ValueError(f"bounds.{n}: the variable is fixed (design.fixed)")
+            if n not in self.names:
+                raise ValueError(
+                    f"bounds.{n}: not a design variable of this study; allowed: "
+                    + ", ".join(self.names)
+                )
+            if not _is_bound(b):
+                raise ValueError(
+                    f"bounds.{n}: must be a fraction 0 < f < 1 or [lower, upper] in the "
+                    f"variable's SI unit, finite, lower < upper (got {b!r})"
+                )
+        return self
+
+    @property
+    def fixed_names(self) -> tuple[str, ...]:
+        return tuple(self.fixed)
+
     @property
     def names(self) -> tuple[str, ...]:
+        """The varied design variables, in the order of the design vector."""
         if self.variables == "all":
-            return NAMES
-        if self.variables == "paper":
-            return PAPER_NAMES
-        if self.variables == "table1":
-            return TABLE_I
-        return tuple(self.variables)
+            names = NAMES
+        elif self.variables == "paper":
+            names = PAPER_NAMES
+        elif self.variables == "table1":
+            names = TABLE_I
+        else:
+            names = tuple(self.variables)
+        return tuple(n for n in names if n not in self.fixed_names)
+
+
+class Bound(_Section):
+    """A limit on a named discipline output: ``min <= value <= max`` (SI units)."""
+
+    min: float | None = None
+    max: float | None = None
+
+    @model_validator(mode="after")
+    def _given(self):
+        if self.min is None and self.max is None:
+            raise ValueError("give max, min or both (in the output's SI unit)")
+        if self.min is not None and self.max is not None and not self.min < self.max:
+            raise ValueError(f"min must be < max (got min {self.min!r}, max {self.max!r})")
+        return self
 
 
 Weight = Annotated[float, Field(ge=0.0, allow_inf_nan=False, strict=True)]
@@ -233,6 +325,21 @@ class StudyFile(_Section):
     ride: RideSection = Field(default_factory=RideSection)
     curving: CurvingSection = Field(default_factory=CurvingSection)
     execution: ExecutionSection = Field(default_factory=ExecutionSection)
+    constraints: dict[str, Bound] = Field(
+        default_factory=dict,
+        description="output name -> {max = ..., min = ...}: limits on named discipline outputs "
+        "(railmdo.mdo.rail.outputs), penalized in the utility",
+    )
+
+    @field_validator("constraints")
+    @classmethod
+    def _outputs(cls, v):
+        from railmdo.mdo.rail.outputs import OUTPUTS
+
+        for name in v:
+            if name not in OUTPUTS:
+                raise ValueError(f"{name}: unknown output; allowed: {', '.join(sorted(OUTPUTS))}")
+        return v
 
     @field_validator("disciplines")
     @classmethod
@@ -254,7 +361,22 @@ class StudyFile(_Section):
             raise ValueError("optimizer.name: nsga2 needs at least two disciplines")
         if self.utility.method == "distance" and self.optimizer.name == "nsga2":
             raise ValueError("utility.method: distance is a scalar utility; use optimizer ga")
+        from railmdo.mdo.rail.outputs import OUTPUTS
+
+        for name in self.constraints:
+            d = OUTPUTS[name].discipline
+            if d not in self.disciplines:
+                raise ValueError(
+                    f"constraints.{name}: an output of {d}, which this study leaves out "
+                    f"(disciplines = {self.disciplines})"
+                )
         return self
+
+    def limits(self):
+        """The ``[constraints]`` as :class:`~railmdo.mdo.rail.outputs.Limit` objects."""
+        from railmdo.mdo.rail.outputs import Limit
+
+        return [Limit(n, b.min, b.max) for n, b in self.constraints.items()]
 
     # -- what the study uses -----------------------------------------------------------------
     def criteria(self) -> list[str]:
@@ -271,7 +393,29 @@ class StudyFile(_Section):
                 v = v.replace(**{"wheel_rail.conicity": self.conicity})
             except ValueError as exc:
                 raise StudyFileError(f"conicity: {str(exc).split(': ', 1)[-1]}") from None
+        fixed = self.design.fixed
+        if isinstance(fixed, dict) and fixed:
+            from railmdo.vehiclemodels.design import DesignSpace
+
+            for name, value in fixed.items():  # one at a time, so the message names it
+                try:
+                    space = DesignSpace(v, self.design.bound_fraction, [name])
+                    v = space.vehicle({name: value}, check_bounds=False)
+                except VehicleError as exc:
+                    raise StudyFileError(f"design.fixed.{name}: {exc}") from None
         return v
+
+    def design_space(self, vehicle):
+        """The study's :class:`~railmdo.vehiclemodels.design.DesignSpace` on ``vehicle`` (the
+        study's, fixed values applied), or a StudyFileError naming the bad bound."""
+        from railmdo.vehiclemodels.design import DesignSpace
+
+        d = self.design
+        try:
+            return DesignSpace(vehicle, d.bound_fraction, d.names, dict(d.bounds))
+        except VehicleError as exc:
+            text = f"design.{exc}" if str(exc).startswith("bounds.") else str(exc)
+            raise StudyFileError(text) from None
 
     def core_optimizer(self):
         """The MDO core's :class:`~railmdo.mdo.algorithms.Optimizer` of the global runs."""
@@ -305,6 +449,7 @@ class StudyFile(_Section):
                     f"({exc}); leave it out of disciplines = [...]"
                 ) from exc
         vehicle = self.load_vehicle() if vehicle is None else vehicle
+        self.design_space(vehicle)
         self._check_backend()
         if "ride" in self.disciplines:
             self._check_ride()
@@ -379,11 +524,19 @@ def _build(where: str, cls, keywords: dict):
         raise StudyFileError(f"{where}{'.' if head in allowed else ': '}{exc}") from None
 
 
+#: A check's message that starts with the field it names (``bounds.k1x: ...``).
+_FIELD_FIRST = re.compile(r"^([A-Za-z_][\w]*(?:\.[\w]+)*): ")
+
+
 def _format(error: ValidationError, source: str) -> str:
     lines = []
     for e in error.errors():
-        loc = ".".join(str(p) for p in e["loc"]) or "(top level)"
+        loc = ".".join(str(p) for p in e["loc"])
         msg = e["msg"].removeprefix("Value error, ")
+        field = _FIELD_FIRST.match(msg)
+        if field and e["type"] == "value_error":  # a section's check names its own field
+            loc, msg = ".".join(filter(None, (loc, field.group(1)))), msg[field.end() :]
+        loc = loc or "(top level)"
         if e["type"] == "extra_forbidden":
             msg = "unknown key"
         elif "input" in e and not isinstance(e["input"], dict):

@@ -133,3 +133,17 @@ def test_principal_moments_are_those_of_the_designs_vehicle(space):
         (body.Ixx, body.Iyy, body.Izz), rel=1e-12
     )
     assert DesignSpace(load_vehicle("manchester"), names=["k1x"]).principal_moments([3e7]) == {}
+
+
+@pytest.mark.parametrize("preset", ["he_mcphee_2005", "manchester"])
+def test_the_default_box_passes_the_own_bounds_corner_check(preset):
+    """Own bounds equal to the default +/-20 % are accepted: every corner of each checked group
+    (a body section's variables; the three masses) of the default box is a possible vehicle,
+    so own bounds only refuse what the default space would not allow either."""
+    v = load_vehicle(preset)
+    default = DesignSpace(v)
+    # (Izz_bogie's default box is already clipped to the triangle inequality)
+    own = {x.name: (x.lower, x.upper) for x in default.variables}
+    space = DesignSpace(v, bounds=own)
+    assert np.array_equal(space.bounds[0], default.bounds[0])
+    assert np.array_equal(space.bounds[1], default.bounds[1])
