@@ -35,6 +35,7 @@ from railmdo.mdo.rail.cli import (
     curve,
     design,
     ride,
+    sensitivity,
     stability,
     study,
     validate,
@@ -51,6 +52,7 @@ from railmdo.vehiclemodels.vehicle import VehicleError
 
 #: The command modules, in the order ``railmdo --help`` lists them.
 COMMANDS = (study, design, stability, ride, curve, contact, checks, validate, backends)
+COMMANDS += (sensitivity,)  # issue 23
 
 #: Exceptions that are user errors: one line on stderr, exit status 2, no traceback.
 USER_ERRORS: tuple[type[BaseException], ...] = (
