@@ -381,6 +381,8 @@ def _utility_dict(u) -> dict:
         return {"kind": "weighted_sum", "weights": dict(u.weights)} | _common(u)
     if isinstance(u, Distance):
         return {"kind": "distance", "goals": dict(u.goals), "p": u.p} | _common(u)
+    if callable(getattr(u, "to_data", None)):  # another railmdo utility (the robust sum)
+        return {"kind": f"{type(u).__module__}:{type(u).__qualname__}"} | u.to_data() | _common(u)
     raise TypeError(f"utility {type(u).__name__}: only WeightedSum and Distance have a data form")
 
 
@@ -399,6 +401,11 @@ def _utility(d: Mapping):
         return WeightedSum(_numbers(d["weights"], "utility.weights"), **common)
     if d["kind"] == "distance":
         return Distance(_numbers(d["goals"], "utility.goals"), p=float(d["p"]), **common)
+    module, _, name = str(d["kind"]).partition(":")
+    if name and module.startswith("railmdo."):  # a railmdo class by name, never other code
+        import importlib
+
+        return getattr(importlib.import_module(module), name).from_data(d)
     raise ResultFormatError(f"utility kind {d['kind']!r} unknown (weighted_sum, distance)")
 
 

@@ -12,6 +12,8 @@ _EXPORTS = {
     "StudyFile": "railmdo.mdo.rail.studyfile",
     "StudyFileError": "railmdo.mdo.rail.studyfile",
     "write_report": "railmdo.mdo.rail.report",
+    "sensitivity": "railmdo.mdo.rail.sensitivity",
+    "SensitivityResult": "railmdo.mdo.rail.sensitivity",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -79,6 +79,9 @@ class _VehicleDiscipline:
     #: (output, "max" | "min", limit) of the study file's ``[constraints]`` on this
     #: discipline's named outputs (:mod:`railmdo.mdo.rail.outputs`), each one more constraint.
     limits: tuple[tuple[str, str, float], ...] = ()
+    #: A service scenario (``[robust]``, :mod:`railmdo.mdo.rail.robust`): (factor, value)
+    #: pairs applied to each design's vehicle after the design map (and to the nominal).
+    scenario: tuple[tuple[str, float], ...] = ()
 
     @property
     def design_inputs(self) -> tuple[str, ...]:
@@ -140,9 +143,18 @@ class _VehicleDiscipline:
     def design_vehicle(self, inputs: Mapping[str, float]) -> Vehicle:
         space, _ = self.session()
         try:
-            return space.vehicle({n: inputs[n] for n in self.variables})
+            vehicle = space.vehicle({n: inputs[n] for n in self.variables})
+            return self.in_scenario(vehicle)
         except ValueError as exc:  # VehicleError: a design outside what a vehicle can be
             raise AnalysisError(inputs, f"{self.name}: invalid vehicle: {exc}") from exc
+
+    def in_scenario(self, vehicle: Vehicle) -> Vehicle:
+        """``vehicle`` in this discipline's service scenario (itself when there is none)."""
+        if not self.scenario:
+            return vehicle
+        from railmdo.mdo.rail.robust import apply_scenario
+
+        return apply_scenario(vehicle, self.scenario)
 
 
 def _failure(name: str, inputs: Mapping[str, float], exc: Exception) -> Exception:
@@ -301,10 +313,11 @@ class CurvingDiscipline(_VehicleDiscipline):
         )
 
     def nominal_result(self):
-        key = (self.vehicle.name, self.case, self.speed, self.options, self.backend)
+        key = (self.vehicle.name, self.case, self.speed, self.options, self.backend, self.scenario)
         found = _NOMINAL_CURVING.get(key)
         if found is None or found[0] is not self.vehicle:
-            found = (self.vehicle, self.simulate(self.vehicle))
+            # C_p in a scenario: against the nominal design in the same scenario
+            found = (self.vehicle, self.simulate(self.in_scenario(self.vehicle)))
             _NOMINAL_CURVING[key] = found
         return found[1]
 

@@ -114,6 +114,13 @@ class RailStudy:
         ``vehicle.toml``, so a report or resume never re-resolves a relative path).
     """
 
+    def __new__(cls, config: StudyFile, *args, **kwargs):
+        if cls is RailStudy and getattr(config, "robust", None) is not None:
+            from railmdo.mdo.rail.robust import RobustStudy  # [robust] scenarios (issue 23)
+
+            cls = RobustStudy
+        return super().__new__(cls)
+
     def __init__(
         self,
         config: StudyFile,

@@ -436,7 +436,7 @@ def write_report(
         path.write_text("\n".join(lines) + "\n")
         return path
     first = next(iter(results.values()))
-    crits = first.criteria
+    crits = [k for k in first.criteria if k in SHORT]  # [robust] scenario copies: robust.md
     evals = union(list(results.values()))
     everything = replace(first, evaluations=evals)
     front = everything.non_dominated()

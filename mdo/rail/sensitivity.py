@@ -31,6 +31,7 @@ import json
 import math
 import sys
 import time
+import types
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -464,11 +465,11 @@ def _values(rail, evaluations) -> tuple[dict[str, np.ndarray], dict[str, str]]:
 
 def sensitivity(
     study,
-    method: str = "morris",
+    method: str | None = None,
     samples: int | None = None,
     out: str | Path | None = None,
     *,
-    levels: int = 4,
+    levels: int | None = None,
     seed: int | None = None,
     workers: int | None = None,
     scheduler: str | None = None,
@@ -484,14 +485,16 @@ def sensitivity(
         A study file path, a shipped study's name, a :class:`StudyFile` or a ``RailStudy``.
     method
         ``"morris"`` (elementary effects; cheap screening: N (D + 1) designs) or ``"sobol"``
-        (S1 and ST; N (D + 2) designs, N a power of 2).
+        (S1 and ST; N (D + 2) designs, N a power of 2); default: the study file's
+        ``[sensitivity] method`` (morris).
     samples
-        N: Morris trajectories (default 10) or Sobol base samples (default 64).
+        N: Morris trajectories (default 10) or Sobol base samples (default 64); default: the
+        study file's ``[sensitivity] samples`` when ``method`` is not given.
     out
         The folder (store, report); default a new temporary folder. A run folder of the same
         study shares its store.
     levels
-        Morris grid levels (even, >= 2).
+        Morris grid levels (even, >= 2; default: the study file's, 4).
     seed
         Sampling and bootstrap seed; default the study's ``seed``.
     workers, scheduler, timeout
@@ -499,11 +502,18 @@ def sensitivity(
     write
         Write sensitivity.md, .csv, .json and the plot into ``out``.
     """
-    n = check_samples(method, samples)
-    if not (isinstance(levels, int) and levels >= 2 and levels % 2 == 0):
-        raise StudyFileError(f"levels: must be an even integer >= 2 (got {levels!r})")
+    if method is not None:
+        check_samples(method, samples)  # before the study is read or a folder made
     _salib()
     rail = _rail_study(study, out, workers, scheduler, timeout, progress)
+    own = rail.config.sensitivity
+    if method is None:
+        method = own.method
+        samples = own.samples if samples is None else samples
+    n = check_samples(method, samples)
+    levels = own.levels if levels is None else levels
+    if not (isinstance(levels, int) and levels >= 2 and levels % 2 == 0):
+        raise StudyFileError(f"levels: must be an even integer >= 2 (got {levels!r})")
     seed = rail.config.seed if seed is None else seed
     variables = rail.variables()
     names = tuple(v.name for v in variables)
@@ -544,3 +554,14 @@ def sensitivity(
     if write:
         result.write(rail.folder)
     return result
+
+
+class _CallableModule(types.ModuleType):
+    """``railmdo.mdo.rail.sensitivity(...)`` is the function, although the name is also this
+    module's (once imported, a submodule shadows the package's lazy export of the same name)."""
+
+    def __call__(self, *args, **kwargs) -> SensitivityResult:
+        return sensitivity(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

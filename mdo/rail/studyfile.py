@@ -307,6 +307,56 @@ class ExecutionSection(_Section):
         return v
 
 
+class SensitivitySection(_Section):
+    """Defaults of ``railmdo sensitivity`` for this study (its options override them)."""
+
+    method: Literal["morris", "sobol"] = "morris"
+    samples: int | None = Field(
+        None, ge=2, le=1_000_000, description="Morris trajectories or Sobol base samples"
+    )
+    levels: int = Field(4, ge=2, le=64, description="Morris grid levels (even)")
+
+    @model_validator(mode="after")
+    def _even(self):
+        if self.levels % 2:
+            raise ValueError(f"levels: must be even (got {self.levels})")
+        if (
+            self.method == "sobol"
+            and self.samples is not None
+            and self.samples & (self.samples - 1)
+        ):
+            raise ValueError(f"samples: sobol needs a power of 2 (got {self.samples})")
+        return self
+
+
+Aggregate = Literal["worst", "mean"]
+CriterionName = Literal["critical_speed", "ride_index", "curving_index"]
+
+
+class RobustSection(_Section):
+    """Service scenarios (every combination of the lists) and how criteria aggregate over
+    them (:mod:`railmdo.mdo.rail.robust`)."""
+
+    conicity: list[float] | None = Field(None, min_length=1, description="equivalent conicity")
+    friction: list[float] | None = Field(None, min_length=1, description="wheel-rail friction")
+    carbody_mass_factor: list[Annotated[float, Field(gt=0.0, le=5.0)]] | None = Field(
+        None, min_length=1, description="car body mass and inertia x factor (payload)"
+    )
+    aggregate: (
+        Aggregate | dict[Literal["critical_speed", "ride_index", "curving_index"], Aggregate]
+    ) = Field("worst", description='"worst" or "mean", or per criterion')
+
+    @model_validator(mode="after")
+    def _some(self):
+        if self.conicity is None and self.friction is None and self.carbody_mass_factor is None:
+            raise ValueError("give at least one of conicity, friction, carbody_mass_factor")
+        for name in ("conicity", "friction", "carbody_mass_factor"):
+            values = getattr(self, name)
+            if values is not None and len(set(values)) != len(values):
+                raise ValueError(f"{name}: a value is given twice (got {values})")
+        return self
+
+
 class StudyFile(_Section):
     """A whole study file (see ``studies/default.toml`` for every key, annotated)."""
 
@@ -325,6 +375,8 @@ class StudyFile(_Section):
     ride: RideSection = Field(default_factory=RideSection)
     curving: CurvingSection = Field(default_factory=CurvingSection)
     execution: ExecutionSection = Field(default_factory=ExecutionSection)
+    sensitivity: SensitivitySection = Field(default_factory=SensitivitySection)
+    robust: RobustSection | None = None
     constraints: dict[str, Bound] = Field(
         default_factory=dict,
         description="output name -> {max = ..., min = ...}: limits on named discipline outputs "
@@ -361,6 +413,13 @@ class StudyFile(_Section):
             raise ValueError("optimizer.name: nsga2 needs at least two disciplines")
         if self.utility.method == "distance" and self.optimizer.name == "nsga2":
             raise ValueError("utility.method: distance is a scalar utility; use optimizer ga")
+        if self.robust is not None and (
+            self.optimizer.name != "ga" or self.utility.method != "weighted_sum"
+        ):
+            raise ValueError(
+                "robust: scenarios aggregate eq. 17's weighted sum; use optimizer.name = "
+                '"ga" and utility.method = "weighted_sum"'
+            )
         from railmdo.mdo.rail.outputs import OUTPUTS
 
         for name in self.constraints:
@@ -450,6 +509,7 @@ class StudyFile(_Section):
                 ) from exc
         vehicle = self.load_vehicle() if vehicle is None else vehicle
         self.design_space(vehicle)
+        self._check_robust(vehicle)
         self._check_backend()
         if "ride" in self.disciplines:
             self._check_ride()
@@ -462,6 +522,19 @@ class StudyFile(_Section):
             check_runs(self.core_optimizer(), len(self.design.names), nobj)
         except ValueError as exc:
             raise StudyFileError(str(exc)) from None
+
+    def _check_robust(self, vehicle) -> None:
+        """Every scenario value gives a possible vehicle (the vehicle's own ranges)."""
+        if self.robust is None:
+            return
+        from railmdo.mdo.rail.robust import apply_scenario
+
+        for name in ("conicity", "friction", "carbody_mass_factor"):
+            for i, value in enumerate(getattr(self.robust, name) or ()):
+                try:
+                    apply_scenario(vehicle, [(name, value)])
+                except VehicleError as exc:
+                    raise StudyFileError(f"robust.{name}[{i}] = {value!r}: {exc}") from None
 
     def _check_backend(self) -> None:
         """The backend exists and offers every capability the disciplines need."""

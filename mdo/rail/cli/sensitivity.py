@@ -25,8 +25,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--method",
         choices=("morris", "sobol"),
-        default="morris",
-        help="Morris elementary effects or Sobol S1/ST (default: morris)",
+        default=None,
+        help="Morris elementary effects or Sobol S1/ST (default: the study file's "
+        "[sensitivity] method, morris)",
     )
     p.add_argument(
         "--samples",
@@ -36,7 +37,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="Morris trajectories (default 10: N (D+1) designs) or Sobol base samples, a "
         "power of 2 (default 64: N (D+2) designs)",
     )
-    p.add_argument("--levels", type=int, default=4, help="Morris grid levels, even (default: 4)")
+    p.add_argument(
+        "--levels", type=int, default=None, help="Morris grid levels, even (default: 4)"
+    )
     p.add_argument("--seed", type=int, default=None, help="sampling seed (default: the study's)")
     p.add_argument("--out", type=Path, required=True, help="folder: store, report, CSV, plot")
     p.add_argument(
@@ -60,7 +63,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise CliError(f"--workers: must be an integer >= 1 (got {args.workers})")
-    check_samples(args.method, args.samples)  # before any folder or evaluation
+    if args.method is not None:
+        check_samples(args.method, args.samples)  # before any folder or evaluation
     writable_folder("--out", args.out)
     result = sensitivity(
         args.study,
