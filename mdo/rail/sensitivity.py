@@ -232,10 +232,11 @@ class SensitivityResult:
             },
         }
 
-    def plot(self, path: str | Path | None = None, top: int = 12):
+    def plot(self, path: str | Path | None = None, top: int = 8):
         """Morris: mu* against sigma per criterion (the variables above the 1:1 line act
-        nonlinearly or interact); Sobol: S1 and ST bars with their 95 % intervals, the ``top``
-        variables by ST. Returns the matplotlib Figure (written to ``path`` if given)."""
+        nonlinearly or interact; the ``top`` by mu* named); Sobol: S1 and ST bars with their 95 %
+        intervals, the ``top`` variables by ST. Returns the matplotlib Figure (written to
+        ``path`` if given)."""
         from matplotlib.figure import Figure
 
         n = len(self.criteria)

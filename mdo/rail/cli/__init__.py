@@ -13,6 +13,7 @@ a study file and evaluate its nominal design); exits non-zero when a check fails
 conicity.
 ``railmdo validate``: the validation catalogue (analytic and published cases) on a backend.
 ``railmdo run | init | resume | report``: the rail vehicle study (study files, run folders).
+``railmdo sensitivity``: Morris or Sobol indices of a study's criteria to its design variables.
 ``railmdo export``: a design of a run folder as a vehicle file; ``railmdo evaluate``: one
 vehicle through every discipline (V_c, A_R, C_p against a stated nominal).
 """
