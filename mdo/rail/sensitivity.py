@@ -439,6 +439,8 @@ def evaluate_designs(
             evaluator.close()
     finally:
         store.close()
+        if not any((rail.folder / "checkpoints").iterdir()):  # none: only the core's check
+            (rail.folder / "checkpoints").rmdir()
     return out, runner.counters, time.perf_counter() - t0
 
 
