@@ -37,9 +37,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="Morris trajectories (default 10: N (D+1) designs) or Sobol base samples, a "
         "power of 2 (default 64: N (D+2) designs)",
     )
-    p.add_argument(
-        "--levels", type=int, default=None, help="Morris grid levels, even (default: 4)"
-    )
+    p.add_argument("--levels", type=int, default=None, help="Morris grid levels, even (default: 4)")
     p.add_argument("--seed", type=int, default=None, help="sampling seed (default: the study's)")
     p.add_argument("--out", type=Path, required=True, help="folder: store, report, CSV, plot")
     p.add_argument(
