@@ -204,3 +204,32 @@ def constraint_rows(
         value = limit + g * scale if kind == "max" else limit - g * scale
         rows.append(ConstraintRow(output, kind, limit, float(value), OUTPUTS[output].unit))
     return rows
+
+
+def constraint_section(limits: Sequence[Limit], bests: Mapping[str, Any], evaluations) -> list:
+    """report.md's "Constraints" lines: each limit, how many evaluated designs violate it, and
+    each run's best design against it (``bests``: run label -> Evaluation)."""
+    triples = [(lim.output, kind, value) for lim in limits for kind, value in lim.bounds()]
+    if not triples:
+        return []
+    ok = [e for e in evaluations if e.ok]
+    lines = [
+        "## Constraints",
+        "",
+        f"Penalty: utility + {PENALTY_WEIGHT:g} x the summed relative excess (docs/study.md).",
+        "",
+    ]
+    for t in triples:
+        bad = sum(any(r.violated for r in constraint_rows([t], e.outputs)) for e in ok)
+        op = "<=" if t[1] == "max" else ">="
+        lines.append(
+            f"- {t[0]} {op} {t[2]:g} {OUTPUTS[t[0]].unit}: violated by {bad} of {len(ok)} "
+            "evaluated designs"
+        )
+    lines.append("")
+    for label, e in bests.items():
+        rows = constraint_rows(triples, e.outputs) if e.ok else []
+        if rows:
+            lines.append(f"- best of {label}: " + "; ".join(r.text() for r in rows))
+    lines.append("")
+    return lines

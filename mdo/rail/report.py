@@ -603,6 +603,9 @@ def write_report(
             lines.append(f"| {v.name} | {v.unit} | {v.nominal:.4g} | " + " | ".join(cells) + " |")
         lines.append("")
 
+    from railmdo.mdo.rail.outputs import constraint_section  # [constraints] (issue 20.3)
+
+    lines += constraint_section(c.limits(), best_evaluations(study, results), evals)
     # failures
     all_failures = failure_reasons(evals)
     lines += ["## Failures", ""]

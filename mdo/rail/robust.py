@@ -309,14 +309,16 @@ def robust_report(study: RobustStudy, results) -> str:
             f"{_symbol(c)} {s or 'nominal'}" for c in study.criteria for s in shown
         )
         lines += [head + " |", "|---|---|" + "---|" * (len(study.criteria) * len(shown))]
-        for name, r in (("nominal-scenario optimum", nominal), ("robust optimum", robust)):
-            best = r.best
-            values = scenario_values(study, best.outputs)
+        designs = [("nominal design", robust.nominal)]
+        designs += [("nominal-scenario optimum", nominal.best.outputs)]
+        designs += [("robust optimum", robust.best.outputs)]
+        for name, outputs in designs:
+            values = scenario_values(study, outputs)
             cells = [f"{values[c][s or 'nominal']:.4g}" for c in study.criteria for s in shown]
             util = RobustSum(
                 dict(study.weighted_sum(spec.weights).weights), labels, how, robust.nominal
             )
-            lines.append(f"| {name} | {util(best.outputs):.4f} | " + " | ".join(cells) + " |")
+            lines.append(f"| {name} | {util(outputs):.4f} | " + " | ".join(cells) + " |")
         lines += [
             "",
             f"Units: {', '.join(f'{_symbol(c)} {UNITS[c]}' for c in study.criteria)}; "

@@ -73,6 +73,7 @@ def test_the_robust_optimum_beside_the_nominal_one_in_every_scenario(tmp_path):
     assert robust.best_utility == pytest.approx(nominal_worst / worst, rel=1e-12)
     md = (tmp_path / "robust.md").read_text()
     assert "| nominal-scenario optimum |" in md and "| robust optimum |" in md
+    assert "| nominal design | 1.0000 |" in md  # the nominal design scores the weights
     assert "V_c conicity=0.4" in md
     # the results are data: read back with their robust utility
     back = load_results(tmp_path)["w0-0-1"][1]

@@ -184,3 +184,21 @@ nadal_margin = { min = 0.0 }
         ("peak_lv", None, 0.8),
         ("nadal_margin", 0.0, None),
     ]
+
+
+def test_the_report_section_lists_violations_per_limit_and_per_best_design():
+    from railmdo.mdo.rail.outputs import Limit, constraint_section
+    from railmdo.mdo.store import Evaluation
+
+    def ev(v, ok=True):
+        g = {constraint_name("peak_lv", "max", 0.8): (v - 0.8) / 0.8}
+        return Evaluation(
+            design={"k1y": v}, outputs=g if ok else None, status="ok" if ok else "failed"
+        )
+
+    evals = [ev(0.5), ev(0.9), ev(1.2), ev(0.0, ok=False)]
+    lines = constraint_section([Limit("peak_lv", maximum=0.8)], {"w1-1-1": evals[1]}, evals)
+    text = "\n".join(lines)
+    assert "peak_lv <= 0.8 -: violated by 2 of 3 evaluated designs" in text
+    assert "best of w1-1-1: peak_lv = 0.9 - (<= 0.8): VIOLATED" in text
+    assert constraint_section([], {}, evals) == []
