@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
-from railmdo.mdo.rail.disciplines import UNITS
+from railmdo.mdo.rail.disciplines import SENSES, UNITS
 from railmdo.mdo.rail.studyfile import StudyFile, StudyFileError, load_study
 
 METHODS = ("morris", "sobol")
@@ -400,7 +400,6 @@ def evaluate_designs(
     the study's disciplines, formulation, model hash, workers or Dask; a design already in the
     store is read back. Returns (evaluations, counters, wall seconds)."""
     from railmdo.mdo.evaluator import make_evaluator
-    from railmdo.mdo.rail.disciplines import SENSES
     from railmdo.mdo.rail.rail_study import STORE, RunSpec
     from railmdo.mdo.runner import DesignEvaluator
     from railmdo.mdo.scalarization import WeightedSum
@@ -446,13 +445,30 @@ def evaluate_designs(
 
 def _values(rail, evaluations) -> tuple[dict[str, np.ndarray], dict[str, str]]:
     """Criterion -> (n,) values (NaN for a failed design), and the criteria's units: the
-    study's criteria and the value of each constrained output."""
+    study's criteria (a [robust] study's in its nominal scenario, and their aggregates over
+    its scenarios, ``critical_speed:worst``) and the value of each constrained output."""
     from railmdo.mdo.rail.outputs import OUTPUTS, constraint_rows, limits_of
 
     Y = {
         c: np.array([e.outputs[c] if e.ok else np.nan for e in evaluations]) for c in rail.criteria
     }
     units = {c: UNITS[c] for c in rail.criteria}
+    if getattr(rail, "only_nominal", True) is False:  # a [robust] study: its aggregates too
+        from railmdo.mdo.rail.robust import aggregate_values, output_name
+
+        how = rail.how()
+        for c in rail.criteria:
+            Y[f"{c}:{how[c]}"] = np.array(
+                [
+                    aggregate_values(
+                        [e.outputs[output_name(c, s)] for s in rail.labels()], how[c], SENSES[c]
+                    )
+                    if e.ok
+                    else np.nan
+                    for e in evaluations
+                ]
+            )
+            units[f"{c}:{how[c]}"] = UNITS[c]
     limits = [lim for d in rail.config.disciplines for lim in limits_of(rail.config.limits(), d)]
     seen = set()
     for lim in limits:

@@ -114,3 +114,11 @@ def test_cli_sensitivity(tmp_path, capsys):
         == 2
     )
     assert "power of 2" in capsys.readouterr().err
+
+
+def test_a_robust_study_adds_its_aggregates(tmp_path):
+    cfg = parse_study({**STUDY, "robust": {"conicity": [0.15, 0.4]}})
+    r = sensitivity(cfg, "morris", 2, tmp_path, progress=None, write=False)
+    assert r.criteria == ("critical_speed", "critical_speed:worst")
+    worst = r.Y["critical_speed:worst"]
+    assert np.all(worst <= r.Y["critical_speed"]) and np.any(worst < r.Y["critical_speed"])
