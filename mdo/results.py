@@ -405,7 +405,13 @@ def _utility(d: Mapping):
     if name and module.startswith("railmdo."):  # a railmdo class by name, never other code
         import importlib
 
-        return getattr(importlib.import_module(module), name).from_data(d)
+        try:
+            cls = getattr(importlib.import_module(module), name)
+        except (ImportError, AttributeError) as exc:
+            raise ResultFormatError(f"utility kind {d['kind']!r}: {exc}") from None
+        if not callable(getattr(cls, "from_data", None)):
+            raise ResultFormatError(f"utility kind {d['kind']!r}: not a utility with a data form")
+        return cls.from_data(d)
     raise ResultFormatError(f"utility kind {d['kind']!r} unknown (weighted_sum, distance)")
 
 

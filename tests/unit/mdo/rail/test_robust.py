@@ -157,3 +157,14 @@ def test_a_scenario_value_outside_the_vehicles_range_is_refused_before_anything_
     ):
         RailStudy.from_arguments(tmp_path, **BASE, robust={"conicity": [0.2, 1.5]})
     assert not (tmp_path / "store.sqlite").exists()
+
+
+@pytest.mark.parametrize(
+    "kind", ["railmdo.mdo.rail.robust:Nothing", "railmdo.nowhere:X", "railmdo.mdo.rail.robust:math"]
+)
+def test_a_results_file_naming_another_utility_is_refused_in_words(kind):
+    from railmdo.mdo.results import ResultFormatError, _utility
+
+    data = {"kind": kind, "senses": {}, "nominal": None, "normalize": True}
+    with pytest.raises(ResultFormatError, match="utility kind"):
+        _utility(data)
