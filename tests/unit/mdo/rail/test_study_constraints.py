@@ -202,3 +202,34 @@ def test_the_report_section_lists_violations_per_limit_and_per_best_design():
     assert "peak_lv <= 0.8 -: violated by 2 of 3 evaluated designs" in text
     assert "best of w1-1-1: peak_lv = 0.9 - (<= 0.8): VIOLATED" in text
     assert constraint_section([], {}, evals) == []
+
+
+def test_curving_and_ride_limits_read_their_full_results():
+    """Each registered curving and ride output is read from the discipline's own result: the
+    stored g gives back the value the full analysis reports (one nominal evaluation each)."""
+    study = RailStudy.from_arguments(
+        None,
+        disciplines=["ride", "curving"],
+        design={"variables": ["k1y"]},
+        constraints={
+            "peak_lv": {"max": 0.8},
+            "nadal_margin": {"min": 0.0},
+            "peak_angle_of_attack": {"max": 0.01},
+            "peak_unloading": {"max": 0.6},
+            "working_space_rms": {"max": 0.02},
+            "sperling_wz_max": {"max": 2.5},
+        },
+    )
+    ride, curving = study.disciplines()
+    x0 = {"k1y": study.design_space.nominal[0]}
+    outputs = {**ride.evaluate(x0), **curving.evaluate(x0)}
+    limits = ride.limits + curving.limits
+    values = {r.output: r.value for r in constraint_rows(limits, outputs)}
+    full = curving.simulate(study.vehicle)
+    assert values["peak_lv"] == pytest.approx(np.max(np.abs(full.peak_lv)), rel=1e-9)
+    assert values["nadal_margin"] == pytest.approx(np.min(full.nadal_margin), rel=1e-9)
+    assert values["peak_angle_of_attack"] == pytest.approx(
+        np.max(np.abs(full.peak_angle_of_attack)), rel=1e-9
+    )
+    assert 0 < values["peak_unloading"] < 1
+    assert 0 < values["working_space_rms"] < 0.05 and 0 < values["sperling_wz_max"] < 5
