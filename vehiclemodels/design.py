@@ -376,10 +376,11 @@ class DesignSpace:
             )
         self.variables: tuple[DesignVariable, ...] = tuple(variables)
         self._by_name = {v.name: v for v in self.variables}
+        checked: set[frozenset[str]] = set()
         for n in bounds:
-            self._check_corners(n)
+            self._check_corners(n, checked)
 
-    def _check_corners(self, name: str) -> None:
+    def _check_corners(self, name: str, checked: set[frozenset[str]]) -> None:
         """Refuse own bounds of ``name`` that allow an impossible vehicle: every corner of the
         box of the variables checked together with it (its body section's variables, and the
         three masses, which set the wheel load of the Hertz check) must be a vehicle; the
@@ -393,6 +394,10 @@ class DesignSpace:
             if w.name != name
             and (_body(_BY_NAME[w.name]) == section or (name in masses and w.name in masses))
         ]
+        key = frozenset([name, *(w.name for w in group)])
+        if key in checked:  # the same box of corners, already checked for another variable
+            return
+        checked.add(key)
         for which, x in (("lower", v.lower), ("upper", v.upper)):
             for corner in itertools.product(*((w.lower, w.upper) for w in group)):
                 values = {name: x, **{w.name: c for w, c in zip(group, corner, strict=True)}}
