@@ -606,6 +606,8 @@ def write_report(
     from railmdo.mdo.rail.outputs import constraint_section  # [constraints] (issue 20.3)
 
     lines += constraint_section(c.limits(), best_evaluations(study, results), evals)
+    if callable(getattr(study, "robust_section", None)):  # [robust] scenarios (issue 23)
+        lines += study.robust_section(results)
     # failures
     all_failures = failure_reasons(evals)
     lines += ["## Failures", ""]

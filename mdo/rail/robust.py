@@ -248,6 +248,13 @@ class RobustStudy(RailStudy):
         finally:
             self._robust_run = True
 
+    def robust_section(self, results) -> list[str]:
+        """report.md's "Robust design" section: robust.md one heading level down."""
+        if self.only_nominal:
+            return []
+        text = robust_report(self, results)
+        return [("#" + line if line.startswith("#") else line) for line in text.splitlines()]
+
     def run(self, resume: bool = False):
         results = super().run(resume)
         if not self.only_nominal:

@@ -75,6 +75,8 @@ def test_the_robust_optimum_beside_the_nominal_one_in_every_scenario(tmp_path):
     assert "| nominal-scenario optimum |" in md and "| robust optimum |" in md
     assert "| nominal design | 1.0000 |" in md  # the nominal design scores the weights
     assert "V_c conicity=0.4" in md
+    section = study.robust_section(r)  # report.md's, one heading level down
+    assert section[0] == "## Robust design" and "### w0-0-1 (weights [0.0, 0.0, 1.0])" in section
     # the results are data: read back with their robust utility
     back = load_results(tmp_path)["w0-0-1"][1]
     assert back.utility == util
