@@ -122,3 +122,24 @@ def test_a_robust_study_adds_its_aggregates(tmp_path):
     assert r.criteria == ("critical_speed", "critical_speed:worst")
     worst = r.Y["critical_speed:worst"]
     assert np.all(worst <= r.Y["critical_speed"]) and np.any(worst < r.Y["critical_speed"])
+
+
+def test_a_failed_design_leaves_its_trajectory_out():
+    bounds = np.array([[0.0, 1.0], [0.0, 1.0]])
+    x = sample("morris", bounds, 6, 0)
+    y = 3 * x[:, 0] + 0.5 * x[:, 1]
+    full, used = analyse_morris(x, y, bounds)
+    assert used == 6
+    y[4] = np.nan  # a design of the second trajectory failed
+    part, used = analyse_morris(x, y, bounds)
+    assert used == 5
+    # a linear function: every elementary effect is its slope, with or without that trajectory
+    assert part["mu_star"] == pytest.approx([3.0, 0.5]) and full["mu_star"] == pytest.approx(
+        [3.0, 0.5]
+    )
+
+
+def analyse_morris(x, y, bounds):
+    from railmdo.mdo.rail.sensitivity import analyse
+
+    return analyse("morris", x, y, ("a", "b"), bounds, seed=0)
