@@ -539,10 +539,13 @@ def sensitivity(
     bounds = np.array([[v.lower, v.upper] for v in variables])
     X = sample(method, bounds, n, seed, levels)
     designs = [dict(zip(names, map(float, row), strict=True)) for row in X]
-    with rail.claim():
-        if not (rail.folder / "study.toml").exists():
-            rail.write_study_file()
-        evaluations, counters, wall = evaluate_designs(rail, designs, progress)
+    try:
+        with rail.claim():
+            if not (rail.folder / "study.toml").exists():
+                rail.write_study_file()
+            evaluations, counters, wall = evaluate_designs(rail, designs, progress)
+    finally:
+        rail.close()  # the Dask connection (and a local:N cluster) this made, if any
     Y, units = _values(rail, evaluations)
     indices, used = {}, {}
     for c, y in Y.items():
