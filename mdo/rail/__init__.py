@@ -13,6 +13,8 @@ _EXPORTS = {
     "StudyFileError": "railmdo.mdo.rail.studyfile",
     "write_report": "railmdo.mdo.rail.report",
     "StudyReader": "railmdo.mdo.rail.reader",
+    "sensitivity": "railmdo.mdo.rail.sensitivity",
+    "SensitivityResult": "railmdo.mdo.rail.sensitivity",
 }
 
 __all__ = sorted(_EXPORTS)

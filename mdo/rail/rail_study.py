@@ -115,6 +115,13 @@ class RailStudy:
         ``vehicle.toml``, so a report or resume never re-resolves a relative path).
     """
 
+    def __new__(cls, config: StudyFile, *args, **kwargs):
+        if cls is RailStudy and getattr(config, "robust", None) is not None:
+            from railmdo.mdo.rail.robust import RobustStudy  # [robust] scenarios (issue 23)
+
+            cls = RobustStudy
+        return super().__new__(cls)
+
     def __init__(
         self,
         config: StudyFile,
@@ -214,10 +221,7 @@ class RailStudy:
 
     @cached_property
     def design_space(self):
-        from railmdo.vehiclemodels.design import DesignSpace
-
-        d = self.config.design
-        return DesignSpace(self.vehicle, d.bound_fraction, d.names)
+        return self.config.design_space(self.vehicle)  # own bounds and fixed variables too
 
     def variables(self) -> list[DesignVariable]:
         """The core's design variables (SI units), from the vehicle's design space."""
@@ -235,10 +239,14 @@ class RailStudy:
         )
 
         c = self.config
+        from railmdo.mdo.rail.outputs import limits_of
+
+        own = [v for v in self.design_space.variables if v.name in c.design.bounds]
         common = dict(
             vehicle=self.vehicle,
             variables=self.design_space.names,
             bound_fraction=c.design.bound_fraction,
+            bounds=tuple((v.name, v.lower, v.upper) for v in own),
         )
         out = []
         if "stability" in c.disciplines:
@@ -248,6 +256,7 @@ class RailStudy:
                     backend=c.backend_for("stability"),
                     backend_options=c.backend_options_for("stability"),
                     options=c.stability.options(),
+                    limits=limits_of(c.limits(), "stability"),
                 )
             )
         if "ride" in c.disciplines:
@@ -257,6 +266,7 @@ class RailStudy:
                     backend=c.backend_for("ride"),
                     backend_options=c.backend_options_for("ride"),
                     options=c.ride.options,
+                    limits=limits_of(c.limits(), "ride"),
                 )
             )
         if "curving" in c.disciplines:
@@ -266,6 +276,7 @@ class RailStudy:
                     **common,
                     backend=c.backend_for("curving"),
                     backend_options=c.backend_options_for("curving"),
+                    limits=limits_of(c.limits(), "curving"),
                     case=cv.case,
                     speed=cv.speed,
                     options=cv.options,

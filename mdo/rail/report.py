@@ -437,7 +437,7 @@ def write_report(
         path.write_text("\n".join(lines) + "\n")
         return path
     first = next(iter(results.values()))
-    crits = first.criteria
+    crits = [k for k in first.criteria if k in SHORT]  # [robust] scenario copies: robust.md
     evals = union(list(results.values()))
     everything = replace(first, evaluations=evals)
     front = everything.non_dominated()
@@ -604,6 +604,11 @@ def write_report(
             lines.append(f"| {v.name} | {v.unit} | {v.nominal:.4g} | " + " | ".join(cells) + " |")
         lines.append("")
 
+    from railmdo.mdo.rail.outputs import constraint_section  # [constraints] (issue 20.3)
+
+    lines += constraint_section(c.limits(), best_evaluations(study, results), evals)
+    if callable(getattr(study, "robust_section", None)):  # [robust] scenarios (issue 23)
+        lines += study.robust_section(results)
     # failures
     all_failures = failure_reasons(evals)
     lines += ["## Failures", ""]

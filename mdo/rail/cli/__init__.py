@@ -13,6 +13,7 @@ a study file and evaluate its nominal design); exits non-zero when a check fails
 conicity.
 ``railmdo validate``: the validation catalogue (analytic and published cases) on a backend.
 ``railmdo run | init | resume | report``: the rail vehicle study (study files, run folders).
+``railmdo sensitivity``: Morris or Sobol indices of a study's criteria to its design variables.
 ``railmdo export``: a design of a run folder as a vehicle file; ``railmdo evaluate``: one
 vehicle through every discipline (V_c, A_R, C_p against a stated nominal).
 """
@@ -35,6 +36,7 @@ from railmdo.mdo.rail.cli import (
     curve,
     design,
     ride,
+    sensitivity,
     serve,
     stability,
     study,
@@ -53,6 +55,7 @@ from railmdo.vehiclemodels.vehicle import VehicleError
 #: The command modules, in the order ``railmdo --help`` lists them.
 COMMANDS = (study, design, stability, ride, curve, contact, checks, validate, backends)
 COMMANDS += (serve,)  # the dashboard (issue 24)
+COMMANDS += (sensitivity,)  # issue 23
 
 #: Exceptions that are user errors: one line on stderr, exit status 2, no traceback.
 USER_ERRORS: tuple[type[BaseException], ...] = (
