@@ -22,7 +22,8 @@ class StabilityResult:
 
     Attributes
     ----------
-    speeds : (n_speeds,) m/s
+    speeds : (n_speeds,) m/s, the options' grid; untracked, the grid speeds the search solved:
+        from the lowest up to the first unstable one (which brackets V_c), all when none is
     eigenvalues : (n_speeds, 34) complex, 1/s; column j is branch j at every speed
     eigenvectors : (n_speeds, 34, 34) complex unit state vectors (column j: branch j; the first
         17 rows are the displacements of :attr:`coordinates`), or None when not tracked
@@ -135,7 +136,7 @@ class StabilityResult:
         head = f"vehicle {self.vehicle!r}, backend {self.backend}"
         if self.conicity is not None:
             head += f", conicity {self.conicity:g}"
-        rng = f"{self.speeds[0]:g}-{self.speeds[-1]:g} m/s"
+        rng = f"{self.options.speed_min:g}-{self.options.speed_max:g} m/s"
         if self.critical_speed is not None:
             return (
                 f"{head}\ncritical speed: {self.critical_speed:.2f} m/s "
@@ -180,7 +181,7 @@ class StabilityResult:
             "indeterminate_range_m_s": (
                 None if self.indeterminate_range is None else list(self.indeterminate_range)
             ),
-            "speed_range_m_s": [float(self.speeds[0]), float(self.speeds[-1])],
+            "speed_range_m_s": [float(self.options.speed_min), float(self.options.speed_max)],
         }
 
     def to_json(self) -> str:

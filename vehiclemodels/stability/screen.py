@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 from railmdo.vehiclemodels.port import LateralMatrices
-from scipy.linalg.lapack import dgeev
+from scipy.linalg.lapack import dgeev, zgetrf, zgetrs
 
 
 class StateMatrixFactory:
@@ -64,7 +64,9 @@ class StateMatrixFactory:
         #: Largest round-off bound of the full solves over eps |A(V)|_F (first pass or final,
         #: every non-neutral mode): the screen's assumption holds while this is <= SCREEN_FACTOR.
         self.worst_bound_ratio = 0.0
+        #: Eigenvalue problems solved: with eigenvectors (full) and eigenvalues alone (screen).
         self.full_solves = 0
+        self.screened_solves = 0
         # by speed: Brent's brackets, the crossing and the indeterminacy search revisit speeds
         self._solved: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._screened: dict[float, tuple[np.ndarray, np.ndarray]] = {}
@@ -133,6 +135,7 @@ class StateMatrixFactory:
                 return self._screened[key]
             a = self(speed)
             wr, wi, _, _, info = dgeev(a, compute_vl=0, compute_vr=0, overwrite_a=1)
+            self.screened_solves += 1
             if info > 0:
                 raise np.linalg.LinAlgError("Eigenvalues did not converge")
             g = SCREEN_FACTOR * EPS * float(np.linalg.norm(a))
@@ -270,6 +273,69 @@ class StateMatrixFactory:
                 break
         return lam, x
 
+    def crossing(
+        self, value: complex, speed: float, tolerance: float, low: float
+    ) -> tuple[float, complex] | None:
+        """Where the branch of the eigenvalue ``value`` (1/s) at ``speed`` (m/s, where its real
+        part exceeds ``tolerance``) comes down to the real part ``tolerance`` between ``low``
+        (where every mode is below it) and ``speed``: that speed and the eigenvalue there, or
+        None when Newton's method does not settle.
+
+        No eigenvalue problem: the eigenpair (lambda, x) of ``Q(lambda, V) x = 0`` is followed
+        by Newton steps on the bordered system ``[Q, Q_lambda x; e^H, 0]`` (Q_lambda =
+        2 lambda M + C(V)), whose conjugate transpose gives the left vector y from the same
+        factorization, and V by Newton steps on ``Re lambda(V) = tolerance`` with
+        ``d lambda/dV = -y^H Q_V x / y^H Q_lambda x`` (Q_V = lambda (C_gyro - C_creep / V^2)):
+        the eigenvalue-derivative route of :mod:`.gradient`. A step that would leave the
+        bracket the branch's signs have shown so far bisects it instead. Quadratic
+        convergence: 4 to 8 solves of (n + 1) x (n + 1) complex systems.
+        """
+        n = self.n
+        m, k = self._M, self._k
+        lam = complex(value)
+        # the right vector by one step of inverse iteration from the eigenvalue at ``speed``
+        c = self._c0 + self._cc / speed + speed * self._cg
+        try:
+            x = np.linalg.solve(lam**2 * m + lam * c + k, np.ones(n, complex))
+        except np.linalg.LinAlgError:
+            return None
+        jac = np.zeros((n + 1, n + 1), complex)
+        rhs_left = np.zeros(n + 1, complex)
+        rhs_left[n] = 1.0
+        v, below, above = float(speed), float(low), float(speed)
+        for _ in range(NEWTON_STEPS):
+            x = x / np.linalg.norm(x)
+            c = self._c0 + self._cc / v + v * self._cg
+            q_lam = 2 * lam * m + c
+            jac[:n, :n] = lam**2 * m + lam * c + k
+            jac[:n, n] = q_lam @ x
+            jac[n, :n] = x.conj()  # e^H x = 1 fixes the vector's scale and phase
+            lu, piv, info = zgetrf(jac)
+            if info != 0 or not np.isfinite(lu).all():
+                return None
+            step = zgetrs(lu, piv, -np.concatenate([jac[:n, :n] @ x, [0.0]]))[0]
+            x, lam = x + step[:n], lam + step[n]
+            y = zgetrs(lu, piv, rhs_left, trans=2)[0][:n]  # J^H z = e_n+1: the left vector
+            q_v = lam * (self._cg - self._cc / v**2)
+            slope = -(y.conj() @ (q_v @ x)) / (y.conj() @ ((2 * lam * m + c) @ x))
+            if not np.isfinite(slope):
+                return None
+            excess = lam.real - tolerance
+            if abs(step[n]) <= 1e-10 * abs(lam) and abs(excess) <= 1e-12 * abs(lam):
+                return v, lam
+            if excess > 0:
+                above = min(above, v)
+            else:
+                below = max(below, v)
+            target = v - excess / slope.real if slope.real != 0.0 else math.nan
+            if not below < target < above:  # Newton would leave the bracket: bisect it
+                target = 0.5 * (below + above)
+            if above - below <= 1e-12 * above:
+                return None  # the bracket closed without the branch settling on the root
+            lam += slope * (target - v)
+            v = target
+        return None
+
     def growth(self, speed: float, tolerance: float = 0.0, margin: float = 0.0) -> float:
         """Largest real part minus ``tolerance`` (1/s) of the modes that are not neutral.
 
@@ -299,6 +365,8 @@ SCREEN_FACTOR = 1e5
 UNBOUNDED = float(np.finfo(float).max)
 #: Newton steps of the refinement; it converges quadratically, so a few suffice when it can.
 REFINE_STEPS = 4
+#: Most Newton steps of :meth:`StateMatrixFactory.crossing` (it takes 4 to 8 from a grid point).
+NEWTON_STEPS = 30
 
 
 def _growth(values: np.ndarray, bounds: np.ndarray, tolerance: float, margin: float) -> float:

@@ -12,7 +12,7 @@ from railmdo.vehiclemodels.stability.result import StabilityResult
 from railmdo.vehiclemodels.stability.screen import StateMatrixFactory, _growths
 from railmdo.vehiclemodels.stability.tracking import _match, _track, mode_labels
 from railmdo.vehiclemodels.vehicle import Vehicle, VehicleError
-from scipy.optimize import brentq, minimize_scalar
+from scipy.optimize import brentq
 
 
 def _first_unstable(
@@ -26,25 +26,81 @@ def _first_unstable(
 
     Grid points alone would miss an unstable window narrower than the grid spacing: every
     local maximum of the growth below the first unstable grid point is searched between its
-    neighbours (bounded scalar maximization) for a positive value first.
+    neighbours (:func:`_window`) for a positive value first.
     """
     unstable = np.nonzero(growth > 0)[0]
     if unstable.size and unstable[0] == 0:
         return speeds[0], speeds[0]
     stop = unstable[0] if unstable.size else len(speeds) - 1
+
+    def g(v: float) -> float:
+        return factory.growth(v, options.real_part_tolerance, margin)
+
     for k in range(1, stop):
         if growth[k] >= growth[k - 1] and growth[k] >= growth[k + 1]:
-            res = minimize_scalar(
-                lambda v: -factory.growth(v, options.real_part_tolerance, margin),
-                bounds=(speeds[k - 1], speeds[k + 1]),
-                method="bounded",
-                options={"xatol": options.speed_tolerance},
-            )
-            if -res.fun > 0:
-                return speeds[k - 1], float(res.x)
+            points = speeds[k - 1 : k + 2], growth[k - 1 : k + 2]
+            found = _window(g, *points, options.speed_tolerance)
+            if found is not None:
+                return speeds[k - 1], found
     if unstable.size:
         return speeds[unstable[0] - 1], speeds[unstable[0]]
     return None
+
+
+#: Most growth evaluations of one window search (:func:`_window`).
+WINDOW_STEPS = 12
+#: A window search stops when the parabola through its best three points promises less than
+#: this fraction of the peak's distance to zero.
+WINDOW_GAIN = 0.01
+_GOLDEN = 0.381966
+
+
+def _window(g, speeds, values, xtol: float) -> float | None:
+    """A speed between ``speeds[0]`` and ``speeds[2]`` where the growth ``g`` is positive, or
+    None: the peak of a sampled local maximum (``values[1]`` >= both neighbours, all <= 0).
+
+    Successive parabolic interpolation on the three best points, with golden-section steps
+    where the parabola's vertex is no progress; it stops at the first positive growth, when the
+    bracket is 2 ``xtol`` (m/s) wide, or when the parabola promises less than
+    :data:`WINDOW_GAIN` of the distance to zero (a peak that stays clearly negative).
+    """
+    (a, m, b), (ga, gm, gb) = map(float, speeds), map(float, values)
+    for step in range(WINDOW_STEPS):
+        p, q = (m - a) * (gm - gb), (m - b) * (gm - ga)
+        u = m - 0.5 * ((m - a) * p - (m - b) * q) / (p - q) if p != q else m
+        if step and p != q and a < u < b:
+            # the parabola's peak value: what the rest of the search could still find
+            peak = _lagrange(u, (a, m, b), (ga, gm, gb))
+            if peak - gm <= WINDOW_GAIN * -gm:
+                return None
+        if not (a + xtol < u < b - xtol) or abs(u - m) < xtol:
+            u = m + _GOLDEN * (b - m) if b - m > m - a else m - _GOLDEN * (m - a)
+        gu = g(u)
+        if gu > 0:
+            return u
+        if gu >= gm:  # the new best point: keep it in the middle
+            if u > m:
+                a, ga = m, gm
+            else:
+                b, gb = m, gm
+            m, gm = u, gu
+        elif u > m:
+            b, gb = u, gu
+        else:
+            a, ga = u, gu
+        if b - a <= 2 * xtol:
+            return None
+    return None
+
+
+def _lagrange(u: float, x: tuple[float, ...], y: tuple[float, ...]) -> float:
+    """The parabola through the three points (x, y), at ``u``."""
+    (x0, x1, x2), (y0, y1, y2) = x, y
+    return (
+        y0 * (u - x1) * (u - x2) / ((x0 - x1) * (x0 - x2))
+        + y1 * (u - x0) * (u - x2) / ((x1 - x0) * (x1 - x2))
+        + y2 * (u - x0) * (u - x1) / ((x2 - x0) * (x2 - x1))
+    )
 
 
 def _first_crossing(
@@ -81,6 +137,7 @@ def _first_crossing(
 
 def _indeterminate_range(
     factory: StateMatrixFactory,
+    grid: np.ndarray,
     speeds: np.ndarray,
     values: np.ndarray,
     bounds: np.ndarray,
@@ -89,32 +146,66 @@ def _indeterminate_range(
 ) -> tuple[float, float | None] | None:
     """Where round-off leaves the verdict open: (lowest speed at which instability is possible,
     lowest at which it is certain or None), or None when V_c is settled to ``speed_tolerance``
-    (``estimate``: the computed V_c, None if the computed growth never turns positive)."""
+    (``estimate``: the computed V_c, None if the computed growth never turns positive).
+    ``grid``: the options' speeds; ``speeds``: those solved so far, with their ``values`` and
+    ``bounds`` (every grid speed below the first unstable one); the rest are solved on demand."""
     tol, dv = options.real_part_tolerance, options.speed_tolerance
 
-    def grid(margin: float) -> dict[float, float]:
+    def known(margin: float) -> dict[float, float]:
         growth = _growths(values, bounds, tol, margin)
         return dict(zip(map(float, speeds), map(float, growth), strict=True))
 
-    possible, certain = grid(+1.0), grid(-1.0)
+    possible, certain = known(+1.0), known(-1.0)
     if estimate is not None:
-        below = [float(v) for v in speeds if v < estimate - dv]
-        start = max(estimate - dv, float(speeds[0]))
+        below = [float(v) for v in grid if v < estimate - dv]
+        start = max(estimate - dv, float(grid[0]))
         low = _first_crossing(factory, [*below, start], possible, options, +1.0)
         if low is None:
-            stop = min(estimate + dv, float(speeds[-1]))
+            stop = min(estimate + dv, float(grid[-1]))
             if _first_crossing(factory, [stop], certain, options, -1.0) is not None:
                 return None  # stable for certain below V_c - tol, unstable for certain above
             low = start
     else:
-        low = _first_crossing(factory, [float(v) for v in speeds], possible, options, +1.0)
+        low = _first_crossing(factory, [float(v) for v in grid], possible, options, +1.0)
         if low is None:
             return None  # stable for certain over the whole range
-    above = [float(v) for v in speeds if v > low]
+    above = [float(v) for v in grid if v > low]
     high = _first_crossing(factory, [low, *above], certain, options, -1.0)
     if high is not None and high <= low:
         return None  # unstable for certain from the range start
     return low, high
+
+
+def _refine(
+    factory: StateMatrixFactory, low: float, high: float, options: StabilityOptions
+) -> tuple[float, complex | None]:
+    """V_c in the bracket (``low`` stable, ``high`` unstable; m/s) and the crossing eigenvalue
+    (1/s; None when Brent's method had to settle it).
+
+    Every mode unstable at ``high`` crossed in the bracket: Newton's method on Re mu(V) =
+    ``real_part_tolerance`` along each of their branches (:meth:`StateMatrixFactory.crossing`,
+    no eigenvalue problem per step), the lowest root wins. The first-crossing rule is then
+    checked ``speed_tolerance`` below it: should a mode already be unstable there (a branch
+    Newton's method lost), the bracket shrinks to that speed and the search repeats. Brent's
+    method on the growth settles any bracket Newton's cannot.
+    """
+    tol, dv = options.real_part_tolerance, options.speed_tolerance
+    for _ in range(NEWTON_BRACKETS):
+        w, b = factory.values_and_bounds(high, tol)
+        unstable = np.nonzero(np.isfinite(b) & (w.real > tol) & (w.imag >= 0))[0]
+        roots = [factory.crossing(w[i], high, tol, low) for i in unstable]
+        roots = [r for r in roots if r is not None]
+        if not roots:
+            break
+        speed, value = min(roots, key=lambda r: r[0])
+        if speed - dv <= low or factory.growth(speed - dv, tol) <= 0:
+            return speed, value
+        high = speed - dv  # unstable here already: a crossing below the one found
+    return brentq(lambda v: factory.growth(v, tol), low, high, xtol=dv / 4), None
+
+
+#: Brackets :func:`_refine` tries with Newton's method before it leaves one to Brent's.
+NEWTON_BRACKETS = 3
 
 
 def analyse(
@@ -150,6 +241,25 @@ def analyse(
     return result
 
 
+def _bracketing_grid(
+    factory: StateMatrixFactory, grid: np.ndarray, tolerance: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The grid speeds the V_c-only path needs, their eigenvalues (sorted by real part) and
+    bounds: from the lowest speed up to the first unstable one, which brackets the first
+    crossing (the grid above it cannot change V_c; the indeterminacy search solves what it
+    needs there on demand). Eigenvalues alone where the screen settles a speed."""
+    speeds, values, bounds = [], [], []
+    for speed in map(float, grid):
+        w, b = factory.values_and_bounds(speed, tolerance)
+        order = np.argsort(-w.real, kind="stable")
+        speeds.append(speed)
+        values.append(w[order])
+        bounds.append(b[order])
+        if _growths(values[-1], bounds[-1], tolerance, 0.0) > 0:
+            break
+    return np.array(speeds), np.array(values), np.array(bounds)
+
+
 def _analyse(
     matrices: LateralMatrices,
     options: StabilityOptions,
@@ -160,45 +270,42 @@ def _analyse(
     """:func:`analyse` with or without the eigenvalue screen; also returns the factory, whose
     :attr:`~StateMatrixFactory.screen_held` says whether the screen's assumption held."""
     factory = StateMatrixFactory(matrices, screen=screen)
-    speeds = options.speeds
+    grid = options.speeds
     tol = options.real_part_tolerance
     if options.track_modes:
+        speeds = grid
         values, vectors, bounds = _track(factory, speeds)
     else:
+        speeds, values, bounds = _bracketing_grid(factory, grid, tol)
         vectors = None
-        solved = [factory.values_and_bounds(float(v), tol) for v in speeds]
-        order = [np.argsort(-w.real, kind="stable") for w, _ in solved]
-        values = np.array([w[o] for (w, _), o in zip(solved, order, strict=True)])
-        bounds = np.array([b[o] for (_, b), o in zip(solved, order, strict=True)])
     growth = _growths(values, bounds, tol, 0.0)
     first = _first_unstable(factory, speeds, growth, options)
-    critical = mode = freq = branch = None
+    critical = at_vc = mode = freq = branch = None
     if first is not None and first[1] != speeds[0]:
-        lo, hi = first
-        critical = brentq(lambda v: factory.growth(v, tol), lo, hi, xtol=options.speed_tolerance)
-    undecided = _indeterminate_range(factory, speeds, values, bounds, options, critical)
+        critical, at_vc = _refine(factory, *first, options)
+        # the crossing mode is the least-damped one just past V_c (a neutral mode could win
+        # exactly at it); its shape is taken there, 0.01 m/s from V_c, its frequency at V_c
+        # itself. Solved before the indeterminacy test, which needs this speed's bounds too.
+        past = min(critical + options.speed_tolerance, first[1])
+        w, v, b = factory.solve(past)
+    undecided = _indeterminate_range(factory, grid, speeds, values, bounds, options, critical)
     unstable_at_start = first is not None and first[1] == speeds[0] and undecided is None
     if undecided is not None:
         critical = None
     if critical is not None:
-        lo, hi = first
-        # the crossing mode is the least-damped one just past V_c (Brent's root may lie on
-        # either side of the crossing; a neutral mode could win exactly at it); its shape is
-        # taken there, 0.01 m/s from V_c, its frequency at V_c itself
-        past = min(critical + options.speed_tolerance, hi)
-        w, v, b = factory.solve(past)
         live = np.isfinite(b)
         top = int(np.argmax(np.where(live, w.real + 1e-12 * np.sign(w.imag), -np.inf)))
         if w[top].imag < 0:  # its upper half-plane member
             top = int(np.argmin(np.abs(w - w[top].conjugate())))
-        at_vc = factory.values_and_bounds(critical, tol)[0]  # Brent's last evaluation
-        w_c = at_vc[int(np.argmin(np.abs(at_vc - w[top])))]
+        if at_vc is None:  # Brent's root: the eigenvalues at V_c (its last evaluation)
+            found = factory.values_and_bounds(critical, tol)[0]
+            at_vc = found[int(np.argmin(np.abs(found - w[top])))]
         if vectors is not None:  # which tracked branch it continues
             k = int(np.searchsorted(speeds, critical))
             perm = _match(values[k - 1], vectors[k - 1], w, v)
             branch = int(np.nonzero(perm == top)[0][0])
         mode = str(mode_labels(w[top : top + 1], v[:, top : top + 1], matrices.M, past)[0])
-        freq = abs(w_c.imag) / (2 * np.pi)
+        freq = abs(at_vc.imag) / (2 * np.pi)
     if factory.screen and factory.full_solves == 0:
         # the screen settled every speed: check its assumption on one full solve, at the
         # speed where the growth comes closest to zero

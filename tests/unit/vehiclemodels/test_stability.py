@@ -156,10 +156,15 @@ def test_fast_path_without_tracking_gives_same_critical_speed(tmp_path, matrices
 
 
 def test_fast_path_table_and_csv(tmp_path, matrices):
-    fast = analyse(matrices, StabilityOptions(track_modes=False, n_speeds=5))
+    """Untracked, the result holds the grid speeds the search solved: from the lowest up to the
+    first unstable one (5, 41.25, 77.5 and 113.75 m/s of 5 for V_c = 84.1 m/s)."""
+    options = StabilityOptions(track_modes=False, n_speeds=5)
+    fast = analyse(matrices, options)
+    np.testing.assert_array_equal(fast.speeds, options.speeds[:4])
+    assert fast.growth_rates[-1] > 0 > fast.growth_rates[-2]
     rows = fast.table()
-    assert len(rows) == 5 * 34 and {r["mode"] for r in rows} == {"untracked"}
-    assert fast.to_csv(tmp_path / "fast.csv").read_text().count("\n") == 5 * 34 + 1
+    assert len(rows) == 4 * 34 and {r["mode"] for r in rows} == {"untracked"}
+    assert fast.to_csv(tmp_path / "fast.csv").read_text().count("\n") == 4 * 34 + 1
 
 
 def test_sway_and_hunting_names_follow_the_physics(matrices):
