@@ -377,7 +377,6 @@ def _growth(values: np.ndarray, bounds: np.ndarray, tolerance: float, margin: fl
 def _growths(values: np.ndarray, bounds: np.ndarray, tolerance: float, margin: float):
     """:func:`_growth` over the last axis: one growth per speed of (n_speeds, modes) arrays."""
     live = np.isfinite(bounds)
-    with np.errstate(invalid="ignore"):
-        shifted = np.where(live, values.real + margin * np.where(live, bounds, 0.0), -np.inf)
-    top = shifted.max(axis=-1)
+    shifted = values.real + margin * np.where(live, bounds, 0.0) if margin else values.real
+    top = np.where(live, shifted, -np.inf).max(axis=-1)
     return np.where(live.any(axis=-1), top - tolerance, -1e300)

@@ -183,21 +183,25 @@ def _refine(
     (1/s; None when Brent's method had to settle it).
 
     Every mode unstable at ``high`` crossed in the bracket: Newton's method on Re mu(V) =
-    ``real_part_tolerance`` along each of their branches (:meth:`StateMatrixFactory.crossing`,
-    no eigenvalue problem per step), the lowest root wins. The first-crossing rule is then
-    checked ``speed_tolerance`` below it: should a mode already be unstable there (a branch
-    Newton's method lost), the bracket shrinks to that speed and the search repeats. Brent's
-    method on the growth settles any bracket Newton's cannot.
+    ``real_part_tolerance`` along the branch of the least damped one
+    (:meth:`StateMatrixFactory.crossing`, no eigenvalue problem per step; the next one's
+    should it not settle). The first-crossing rule is then checked ``speed_tolerance`` below
+    the root: should a mode already be unstable there (another branch crossed first, between
+    the same grid speeds), the bracket shrinks to that speed and the search repeats on the
+    modes unstable there. Brent's method on the growth settles any bracket Newton's cannot.
     """
     tol, dv = options.real_part_tolerance, options.speed_tolerance
     for _ in range(NEWTON_BRACKETS):
         w, b = factory.values_and_bounds(high, tol)
         unstable = np.nonzero(np.isfinite(b) & (w.real > tol) & (w.imag >= 0))[0]
-        roots = [factory.crossing(w[i], high, tol, low) for i in unstable]
-        roots = [r for r in roots if r is not None]
-        if not roots:
+        found = None
+        for i in unstable[np.argsort(-w.real[unstable])]:  # the least damped first
+            found = factory.crossing(w[i], high, tol, low)
+            if found is not None:
+                break
+        if found is None:
             break
-        speed, value = min(roots, key=lambda r: r[0])
+        speed, value = found
         if speed - dv <= low or factory.growth(speed - dv, tol) <= 0:
             return speed, value
         high = speed - dv  # unstable here already: a crossing below the one found
