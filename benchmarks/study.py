@@ -132,7 +132,67 @@ def pool_efficiency(study: RailStudy, batch: list[dict]) -> float:
     return rate / (2 * one_core)
 
 
-def main(n_designs: int = 20, generations: int = 10) -> None:
+def _print_fractions(results: dict, asked: dict[str, int], how: str) -> float:
+    """Per run and for all: designs asked, distinct, read back, new to the store, failed;
+    returns the new-design fraction (new to the store / asked)."""
+    unique = union(list(results.values()))
+    failed = sum(not e.ok for e in unique)
+    print(f"\n{how}")
+    for label, distinct, shared in sharing(results):
+        print(
+            f"  {label}: {asked[label]} designs asked, {distinct} distinct "
+            f"({distinct / asked[label]:.3f}), {shared} of them read back from the store"
+        )
+    total = sum(asked.values())
+    fraction = len(unique) / total
+    print(
+        f"  all: {total} asked, {len(unique)} new to the store (new-design fraction "
+        f"{fraction:.3f}), {failed} failed ({failed / max(len(unique), 1):.1%} of them)"
+    )
+    return fraction
+
+
+def ga_stage_fractions(default: dict, generations: int) -> float:
+    """The default study's GA stage (no polish) run on 2 workers: its fractions."""
+    optimizer = {**default["optimizer"], "generations": generations, "polish": False}
+    islands, population = optimizer["islands"], optimizer["population"]
+    with tempfile.TemporaryDirectory() as tmp:
+        s = RailStudy.from_arguments(
+            tmp, **{**default, "optimizer": optimizer}, workers=2, progress=None
+        )
+        t = time.perf_counter()
+        results = s.run()
+        wall = time.perf_counter() - t
+    asked = {label: islands * population * (generations + 1) for label in results}
+    how = (
+        f"the default study's GA stage on 2 workers ({len(results)} weight sets sharing one "
+        f"store, {islands} x {population}, {generations} generations, no polish; {wall:.0f} s):"
+    )
+    return _print_fractions(results, asked, how)
+
+
+def run_fractions(folder: str) -> float:
+    """The fractions of a finished run folder (``railmdo run --out FOLDER``): each weight set
+    asks islands x population x (generations + 1) GA designs, its polish the SQP's designs."""
+    from railmdo.mdo.rail.rail_study import load_results
+
+    study = RailStudy.from_folder(folder)
+    optimizer = study.config.optimizer
+    ga = optimizer.islands * optimizer.population * (optimizer.generations + 1)
+    found = load_results(folder)
+    loaded = {spec.label: found[spec.label] for spec in study.plan() if spec.label in found}
+    results = {label: r for label, (_, r) in loaded.items()}
+    asked = {
+        label: r.sqp.designs if spec.kind == "polish" else ga for label, (spec, r) in loaded.items()
+    }
+    how = (
+        f"the run folder {folder} ({len(results)} runs sharing one store; GA "
+        f"{optimizer.islands} x {optimizer.population}, {optimizer.generations} generations):"
+    )
+    return _print_fractions(results, asked, how)
+
+
+def main(n_designs: int = 20, generations: int = 10, run: str | None = None) -> None:
     wanted = ["stability", "ride", "curving"]
     missing = missing_disciplines(wanted)
     present = [d for d in wanted if d not in missing]
@@ -185,36 +245,12 @@ def main(n_designs: int = 20, generations: int = 10) -> None:
         f"{design['wall_ms']:.1f} ms wall)"
     )
 
-    # 2. the fractions of a real run: the default study's GA stage on 2 workers
+    # 2. the fractions of a real run
     efficiency = pool_efficiency(study, feasible(4 + 2 * n_designs))
-    optimizer = {**default["optimizer"], "generations": generations, "polish": False}
-    islands, population = optimizer["islands"], optimizer["population"]
-    with tempfile.TemporaryDirectory() as tmp:
-        s = RailStudy.from_arguments(
-            tmp, **{**default, "optimizer": optimizer}, workers=2, progress=None
-        )
-        t = time.perf_counter()
-        results = s.run()
-        wall = time.perf_counter() - t
-    asked_per_run = islands * population * (generations + 1)
-    asked = asked_per_run * len(results)
-    unique = union(list(results.values()))
-    computed = sum(r.computed for r in results.values())
-    failed = sum(not e.ok for e in unique)
-    print(
-        f"\nthe default study's GA stage on 2 workers ({len(results)} weight sets sharing one "
-        f"store, {islands} x {population}, {generations} generations): {wall:.0f} s wall"
-    )
-    for label, distinct, shared in sharing(results):
-        print(
-            f"  {label}: {asked_per_run} designs asked, {distinct} distinct "
-            f"({distinct / asked_per_run:.3f}), {shared} of them read back from the store"
-        )
-    new_fraction = len(unique) / asked
-    print(
-        f"  all: {asked} asked, {len(unique)} new to the store (fraction {new_fraction:.3f}; "
-        f"{computed} computed), {failed} failed ({failed / max(len(unique), 1):.1%})"
-    )
+    if run is not None:
+        new_fraction = run_fractions(run)
+    else:
+        new_fraction = ga_stage_fractions(default, generations)
 
     # 3. the paper-scale projection
     ws, pop, gen = PAPER
@@ -242,5 +278,9 @@ if __name__ == "__main__":
     parser.add_argument(
         "--generations", type=int, default=10, help="GA generations of the run (default 10)"
     )
+    parser.add_argument(
+        "--run",
+        help="a finished run folder (railmdo run --out FOLDER): its fractions instead of a GA run",
+    )
     args = parser.parse_args()
-    main(args.designs, args.generations)
+    main(args.designs, args.generations, args.run)
