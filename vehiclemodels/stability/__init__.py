@@ -5,8 +5,11 @@ speed then costs matrix additions and one 34 x 34 eigenvalue problem. Mode branc
 across speeds by eigenvector correlation (MAC) and eigenvalue proximity, solved as an assignment
 problem, so branches never swap where they pass close. The critical speed is the lowest speed in
 the range where the largest real part of any eigenvalue crosses zero: bracketed on the speed
-grid, then refined by Brent's method to ``speed_tolerance`` (the method prescribes SQP for this
-one-dimensional root; Brent is its bracketed, guaranteed-convergence equivalent).
+grid (unstable windows narrower than the grid searched at every local maximum of the growth),
+then refined by Newton's method on Re mu(V) = ``real_part_tolerance`` along the crossing
+branch, with d mu / dV from the left and right eigenvectors (no eigenvalue problem per step;
+quadratic convergence to the root itself, checked against the first-crossing rule
+``speed_tolerance`` below it; Brent's method on the growth where Newton's does not settle).
 
 The package, one concept per module: :mod:`.options` (:class:`StabilityOptions`), :mod:`.screen`
 (the state matrix and its eigenvalues with round-off bounds, :class:`StateMatrixFactory`),

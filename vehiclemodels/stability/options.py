@@ -57,10 +57,12 @@ class StabilityOptions:
         mode (see :meth:`StateMatrixFactory.round_off_bounds`), not by this tolerance.
     track_modes
         Track every branch over the whole grid (root locus, labels per speed). When False, the
-        grid is only bracketed with eigenvalues: eigenvectors and per-mode bounds are computed
-        only at the speeds whose signs an a-priori bound leaves open (near the crossing; see
+        grid is only bracketed with eigenvalues, from the lowest speed up to the first unstable
+        one (the speeds above it cannot change V_c; the result holds the speeds solved):
+        eigenvectors and per-mode bounds are computed only at the speeds whose signs an
+        a-priori bound leaves open (near the crossing; see
         :meth:`StateMatrixFactory.values_and_bounds`), and the crossing mode is identified at
-        V_c alone: the faster path an optimizer needs, with the same verdict.
+        V_c alone: the faster path an optimizer needs, with the same verdict and V_c.
     """
 
     speed_min: float = _option(5.0, "m/s", 0.0, 500.0, strict_low=True)

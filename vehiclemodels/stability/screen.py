@@ -67,7 +67,7 @@ class StateMatrixFactory:
         #: Eigenvalue problems solved: with eigenvectors (full) and eigenvalues alone (screen).
         self.full_solves = 0
         self.screened_solves = 0
-        # by speed: Brent's brackets, the crossing and the indeterminacy search revisit speeds
+        # by speed: the bracket ends, the crossing and the indeterminacy search revisit speeds
         self._solved: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._screened: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 

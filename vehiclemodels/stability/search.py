@@ -1,4 +1,4 @@
-"""The critical-speed search: bracketing on the grid, Brent refinement, the indeterminacy test
+"""The critical-speed search: bracketing on the grid, Newton refinement, the indeterminacy test
 (:func:`analyse`, :func:`critical_speed`)."""
 
 from __future__ import annotations
@@ -227,9 +227,10 @@ def analyse(
     result is ``indeterminate`` with the speed range where round-off prevents a verdict.
     Speeds whose signs the eigenvalues alone settle skip the eigenvectors
     (:meth:`StateMatrixFactory.values_and_bounds`): the grid speeds when untracked
-    (``track_modes=False``), Brent's iterates and the indeterminacy search always (tracked, the
-    grid keeps its eigenvectors and per-mode bounds). Should a full solve on the way find a
-    bound beyond the screen's, the analysis is repeated with every speed in full.
+    (``track_modes=False``), the window searches, the first-crossing check and the
+    indeterminacy search always (tracked, the grid keeps its eigenvectors and per-mode bounds).
+    Should a full solve on the way find a bound beyond the screen's, the analysis is repeated
+    with every speed in full.
     """
     if options is None:
         options = StabilityOptions()
