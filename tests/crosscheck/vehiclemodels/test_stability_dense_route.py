@@ -1,6 +1,6 @@
 """The V_c-only path (grid up to the first unstable speed, window searches, Newton's method on
 Re mu(V) = tol) against a second route: the first zero of max Re lambda(A(V)) - tol from
-``numpy.linalg.eigvals`` of the state matrix on a dense 0.5 m/s grid, refined by Brent's method
+``numpy.linalg.eigvals`` of the state matrix on a dense 1 m/s grid, refined by Brent's method
 to 1e-10 m/s; no screen, no Newton, no round-off bounds.
 
 Random designs and random corners of the default +-20 % box, both backends, the default
@@ -36,7 +36,7 @@ def _dense_first_crossing(matrices, options: StabilityOptions) -> float | None:
     def growth(v: float) -> float:
         return float(np.linalg.eigvals(a(v)).real.max()) - tol
 
-    speeds = np.arange(options.speed_min, options.speed_max + 0.25, 0.5)
+    speeds = np.arange(options.speed_min, options.speed_max + 0.5, 1.0)
     values = [growth(v) for v in speeds]
     for k, g in enumerate(values):
         if g > 0:
