@@ -55,6 +55,7 @@ from railmdo.vehiclemodels.curving_model import (
     WHEELSET_DOFS,
     CurvingModel,
     CurvingOptions,
+    SettleMonitor,
     build_curving_model,
 )
 from railmdo.vehiclemodels.layout import LATERAL_COORDINATES, RIGID_INDEX, WHEELSETS, build_layout
@@ -339,7 +340,8 @@ def _linear_with_loads(model: CurvingModel) -> tuple[np.ndarray, np.ndarray, np.
 
 def build_system(model: CurvingModel):
     """Build and assemble the Exudyn system of a curving model; returns (system container,
-    main system, nodes, recorder, sensors)."""
+    main system, nodes, recorder, sensors, settle monitor). The pre-step function stops the
+    integration once the monitor finds the run settled (``options.settled_switch``)."""
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     nodes = [
@@ -438,8 +440,21 @@ def build_system(model: CurvingModel):
 
         rec.add([nodes[0], nodes[1 + b]], bump)
     inputs.select(model.quiet_until)
-    mbs.SetPreStepUserFunction(lambda mbs, t: inputs.select(t))
-    rec.keep.append(inputs)
+    monitor = SettleMonitor(model)
+    after = monitor.after if monitor.enabled else np.inf
+    order = np.array([i for dofs in NODE_DOFS for i in dofs])
+
+    def pre_step(mbs, t):
+        """Select the inputs' piece; False (stop) once the run has settled."""
+        inputs.select(t)
+        if t < after:
+            return True
+        rates = np.empty(N_DOF)
+        rates[order] = mbs.systemData.GetODE2Coordinates_t()[:N_DOF]
+        return not monitor(t, rates)
+
+    mbs.SetPreStepUserFunction(pre_step)
+    rec.keep.extend([inputs, monitor])
 
     sensors = []
     for n in nodes:
@@ -460,7 +475,7 @@ def build_system(model: CurvingModel):
                 )
             )
     mbs.Assemble()
-    return sc, mbs, nodes, rec, sensors
+    return sc, mbs, nodes, rec, sensors, monitor
 
 
 def settings(start: float, end: float, step: float) -> exu.SimulationSettings:
@@ -520,7 +535,7 @@ def simulate(
     :meth:`CurvingModel.integration_segments`, symbolic forces in compiled code)."""
     t0 = time.perf_counter()
     model = build(vehicle, case, speed, options)
-    sc, mbs, nodes, rec, sensors = build_system(model)
+    sc, mbs, nodes, rec, sensors, monitor = build_system(model)
     build_time = time.perf_counter() - t0
     t1 = time.perf_counter()
     printing = exu.config.printToConsole
@@ -539,6 +554,8 @@ def simulate(
                 stopped = why  # the segments before it are the history (a runaway shows there)
                 break
             pieces.append(_stored(mbs, sensors))
+            if monitor.settled_at is not None:
+                break  # the rest of the curve is the quasi-static solution
     finally:
         exu.config.printToConsole = printing
     if not pieces:
@@ -563,6 +580,17 @@ def simulate(
         q[:, ipsi] += tr["yaw"]
         qd[:, iy] += tr["dy"]
         qd[:, ipsi] += tr["dyaw"]
+    settled_at = monitor.settled_at
+    if settled_at is not None:  # the quasi-static solution's time counts as integration
+        t2 = time.perf_counter()
+        t, q, qd = model.settled_tail(t, q, qd)
+        wall += time.perf_counter() - t2
+    solver = (
+        f"exudyn {SOLVER.name} step {options.time_step * 1e3:g} ms, "
+        f"{options.settled_step * 1e3:g} ms from {options.settle_time:g} s after the transition"
+    )
+    if settled_at is not None:
+        solver += f", quasi-static from {settled_at:.2f} s (settled)"
     return CurvingHistory(
         time=t,
         q=q,
@@ -571,11 +599,9 @@ def simulate(
         backend="exudyn",
         wall_time=wall,
         build_time=build_time,
-        solver=(
-            f"exudyn {SOLVER.name} step {options.time_step * 1e3:g} ms, "
-            f"{options.settled_step * 1e3:g} ms from {options.settle_time:g} s after the transition"
-        ),
+        solver=solver,
         stopped=stopped,
+        settled_at=settled_at,
     )
 
 

@@ -17,13 +17,15 @@ from railmdo.vehiclemodels.curving_model import (
     N_DOF,
     CurvingModel,
     CurvingOptions,
+    SettleMonitor,
     build_curving_model,
 )
 from railmdo.vehiclemodels.layout import RIGID_INDEX, WHEELSETS, build_layout
 from railmdo.vehiclemodels.port import CurvingHistory, CurvingLinearPart
 from railmdo.vehiclemodels.track import CurveCase
 from railmdo.vehiclemodels.vehicle import Vehicle
-from scipy.integrate import solve_ivp
+from scipy.integrate import LSODA
+from scipy.optimize import brentq
 
 #: Absolute tolerance of the reference integration (m, rad): below any quantity reported.
 REFERENCE_ATOL = 1e-10
@@ -60,52 +62,89 @@ def build(vehicle: Vehicle, case: CurveCase, speed: float, options: CurvingOptio
     return build_curving_model(vehicle, case, speed, options, linear_part(vehicle))
 
 
-def _overturned(t: float, x: np.ndarray) -> float:
+def _rolls_beyond(x: np.ndarray) -> float:
     """Zero when a body's roll reaches MAX_ROLL (the post-processing's bound of a physical
     state): the run is stopped there instead of integrating a diverging system."""
     return MAX_ROLL - float(np.abs(x[_ROLLS]).max())
 
 
-_overturned.terminal = True
 _ROLLS = [dofs[1] for dofs in BODY_DOFS]
+
+
+def jacobian(model: CurvingModel):
+    """``J(t, x)`` of :meth:`CurvingModel.rhs` for x = [q, q'] (42, 42): the forces'
+    difference Jacobian (:meth:`CurvingModel.force_jacobian`, one vectorized evaluation) in
+    ``[[0, I], [M^-1 (dF/dq - K), M^-1 (dF/dq' - C)]]``."""
+    minv = np.linalg.inv(model.M)
+    upper = np.hstack([np.zeros((N_DOF, N_DOF)), np.eye(N_DOF)])
+    KC = np.hstack([model.K, model.C])
+
+    def jac(t, x):
+        _, dF = model.force_jacobian(t, x[:N_DOF], x[N_DOF:], vectorized=False)
+        return np.vstack([upper, minv @ (dF - KC)])
+
+    return jac
 
 
 def simulate(
     vehicle: Vehicle, case: CurveCase, speed: float, options: CurvingOptions
 ) -> CurvingHistory:
-    """Integrate the curving model over the case with SciPy (LSODA, the options' rtol)."""
+    """Integrate the curving model over the case with SciPy's LSODA (the options' rtol, the
+    forces' difference Jacobian), step by step: stopped at an overturning body, and, with
+    ``options.settled_switch``, where the run has settled (:class:`SettleMonitor`), the rest
+    of the curve the quasi-static solution (:meth:`CurvingModel.settled_tail`)."""
     t0 = time.perf_counter()
     model = build(vehicle, case, speed, options)
     f = model.rhs()
     build_time = time.perf_counter() - t0
     t_end = model.end_time
-    t_eval = np.arange(0.0, t_end + 1e-9, options.output_interval)
+    grid = np.arange(0.0, t_end + 1e-9, options.output_interval)
     t1 = time.perf_counter()
-    sol = solve_ivp(
+    solver = LSODA(
         f,
-        (0.0, t_end),
+        0.0,
         np.zeros(2 * N_DOF),
-        method="LSODA",
-        t_eval=t_eval,
+        t_end,
         rtol=options.rtol,
         atol=REFERENCE_ATOL,
-        events=_overturned,
+        jac=jacobian(model),
     )
+    monitor = SettleMonitor(model)
+    samples, k = [np.zeros(2 * N_DOF)], 1  # grid[0] = 0: the rest state
+    while solver.status == "running":
+        message = solver.step()
+        if solver.status == "failed":
+            raise RuntimeError(f"reference curving integration failed: {message}")
+        if _rolls_beyond(solver.y) <= 0.0:  # where it crossed: the roll event (as solve_ivp)
+            dense = solver.dense_output()
+            at = brentq(lambda t, dense=dense: _rolls_beyond(dense(t)), solver.t_old, solver.t)
+            raise RuntimeError(
+                f"the states diverged: a body rolled {MAX_ROLL:g} rad at t = {at:.3g} s "
+                f"(s = {speed * at:.1f} m)"
+            )
+        stop = monitor(solver.t, solver.y[N_DOF:])
+        upto = solver.t if not stop else min(solver.t, t_end)
+        n = int(np.searchsorted(grid, upto + 1e-12, side="right"))
+        if n > k:
+            samples.extend(solver.dense_output()(grid[k:n]).T)
+            k = n
+        if stop:
+            break
+    t, y = grid[:k], np.array(samples)
+    q, qd = y[:, :N_DOF], y[:, N_DOF:]
+    settled_at = monitor.settled_at
+    if settled_at is not None:
+        t, q, qd = model.settled_tail(t, q, qd)
     wall = time.perf_counter() - t1
-    if sol.status == 1:  # a diverging run would otherwise crawl on for minutes
-        raise RuntimeError(
-            f"the states diverged: a body rolled {MAX_ROLL:g} rad at t = {sol.t_events[0][0]:.3g} "
-            f"s (s = {speed * sol.t_events[0][0]:.1f} m)"
-        )
-    if not sol.success:
-        raise RuntimeError(f"reference curving integration failed: {sol.message}")
     return CurvingHistory(
-        time=sol.t,
-        q=sol.y[:N_DOF].T.copy(),
-        qdot=sol.y[N_DOF:].T.copy(),
+        time=t,
+        q=q,
+        qdot=qd,
         backend="reference",
         wall_time=wall,
         build_time=build_time,
-        solver=f"scipy LSODA rtol {options.rtol:g}",
-        wheel_loads=model.history_wheel_loads(sol.t, sol.y[:N_DOF].T, sol.y[N_DOF:].T),
+        solver=f"scipy LSODA rtol {options.rtol:g}"
+        + (f", quasi-static from {settled_at:.2f} s (settled)" if settled_at is not None else ""),
+        wheel_loads=model.history_wheel_loads(t, q, qd),
+        settled_at=settled_at,
     )

@@ -1,12 +1,15 @@
 """Benchmark: one curving run of the default case (100 m tangent, 100 m transition, 300 m of
-R 600 m, cant 0.10 m, 25 m/s) per backend.
+R 600 m, cant 0.10 m, 25 m/s, He & McPhee) per backend, as the study runs it (settled switch
+on: the rest of the curve from the quasi-static solution once the run has settled).
 
-Reports per backend the median wall time of the integration, of the model build, of the
-post-processing (the rest of the call) and of the whole ``curving_performance`` call, each
-also in units of one 34 x 34 eigenvalue problem measured in the same rounds (the unit of
-``benchmarks/timing.py``), and the ratio Exudyn / reference of medians measured side by side
-(interleaved, round-robin, one core). Target (issue 19): at most 60 ms per Exudyn run.
-Run: ``python benchmarks/curving.py [rounds]`` (default 3).
+Prints the medians over the rounds (default 5) of the Exudyn route's whole
+``curving_performance`` call, its integration, build and post-processing (the rest of the
+call), and the reference route's whole call, each in ms and in units of one 34 x 34
+eigenvalue problem measured in the same rounds (the floor of ``benchmarks/timing.py``), then
+``curving: N eig units`` (the Exudyn whole call), the switch's position and the process CPU
+time per call (which a loaded machine inflates less than the wall time). Target (issue 19):
+at most 60 ms per Exudyn run; the reference route at most 3 s.
+Run: ``python benchmarks/curving.py [rounds]``.
 """
 
 from __future__ import annotations
@@ -26,43 +29,61 @@ from railmdo.vehiclemodels.vehicle import load_vehicle  # noqa: E402
 from timing import eig_floor  # noqa: E402
 
 
-def main(rounds: int = 3) -> None:
+def main(rounds: int = 5) -> None:
     vehicle = load_vehicle("he_mcphee_2005")
     case = CurveCase()
-    times: dict[str, dict[str, list[float]]] = {}
     a = get_backend("reference").lateral_matrices(vehicle).state_matrix(60.0)
     _, eig = eig_floor(a)
+    backends = {name: get_backend(name) for name in ("exudyn", "reference")}
+    for backend in backends.values():  # warm-up: imports, first compilation
+        curving_performance(vehicle, backend, case, 25.0)
+    times: dict[str, list[float]] = {}
     floor: list[float] = []
+    settled: dict[str, float | None] = {}
+
+    def add(key: str, value: float) -> None:
+        times.setdefault(key, []).append(value)
+
     for _ in range(rounds):
         for _ in range(20):  # the floor, 20 samples per round beside the runs
             t0 = time.perf_counter()
             eig()
             floor.append(time.perf_counter() - t0)
-        for name in ("exudyn", "reference"):
-            t0 = time.perf_counter()
-            r = curving_performance(vehicle, get_backend(name), case, 25.0)
-            total = time.perf_counter() - t0
-            rec = times.setdefault(name, {"integration": [], "build": [], "total": []})
-            rec["integration"].append(r.wall_time)
-            rec["build"].append(r.build_time)
-            rec["total"].append(total)
-            print(f"  {name}: {total:.3f} s ({r.solver})", flush=True)
-    med = {n: {k: statistics.median(v) for k, v in rec.items()} for n, rec in times.items()}
+        for name, backend in backends.items():
+            c0, t0 = time.process_time(), time.perf_counter()
+            r = curving_performance(vehicle, backend, case, 25.0)
+            total, cpu = time.perf_counter() - t0, time.process_time() - c0
+            add(f"{name} whole call", total)
+            add(f"{name} cpu", cpu)
+            if name == "exudyn":
+                add("exudyn integration", r.wall_time)
+                add("exudyn build", r.build_time)
+                add("exudyn post-processing", total - r.wall_time - r.build_time)
+            settled[name] = r.settled_at
     unit = statistics.median(floor)
-    print(f"default curving case, {rounds} rounds, medians; one 34x34 eig {unit * 1e3:.3f} ms")
-    for name, m in med.items():
-        post = m["total"] - m["integration"] - m["build"]
-        print(
-            f"  {name:9s} integration {m['integration'] * 1e3:9.1f} ms  build "
-            f"{m['build'] * 1e3:7.1f} ms  post-processing {post * 1e3:7.1f} ms  whole call "
-            f"{m['total'] * 1e3:9.1f} ms"
-        )
-        print(f"curving ({name}): {m['total'] / unit:.0f} eig units")
-    ratio = med["exudyn"]["integration"] / med["reference"]["integration"]
-    print(f"  ratio exudyn / reference (integration): {ratio:.3f}")
-    met = "met" if med["exudyn"]["total"] <= 0.06 else "NOT met"
+    med = {k: statistics.median(v) for k, v in times.items()}
+    print(
+        f"default curving case, {rounds} rounds, medians; one 34x34 eig {unit * 1e3:.3f} ms; "
+        f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
+    )
+    for key in (
+        "exudyn whole call",
+        "exudyn integration",
+        "exudyn build",
+        "exudyn post-processing",
+        "reference whole call",
+    ):
+        print(f"  {key:24s} {med[key] * 1e3:9.1f} ms {med[key] / unit:9.0f} eig units")
+    for name in backends:
+        at = settled[name]
+        where = "integrated to the end" if at is None else f"quasi-static from {at:.2f} s"
+        print(f"  {name:9s} cpu per call {med[f'{name} cpu'] * 1e3:8.1f} ms; {where}")
+    print(f"curving: {med['exudyn whole call'] / unit:.0f} eig units")
+    met = "met" if med["exudyn whole call"] <= 0.06 else "NOT met"
     print(f"  target <= 60 ms per Exudyn run: {met}")
+    met = "met" if med["reference whole call"] <= 3.0 else "NOT met"
+    print(f"  target <= 3 s per reference run: {met}")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 5)

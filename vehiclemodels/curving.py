@@ -366,6 +366,9 @@ class CurvingResult:
     tread_normal_force: np.ndarray | None = None
     wheelset_x: tuple[float, ...] = ()
     normal_load_demand: np.ndarray | None = None
+    #: time (s) from which the history is the quasi-static solution, the run having settled
+    #: (``CurvingOptions.settled_switch``); None when it was integrated to the end
+    settled_at: float | None = None
 
     @property
     def distance(self) -> np.ndarray:
@@ -502,8 +505,14 @@ class CurvingResult:
                 f"Nadal limit {self.nadal_limit:.3f}, smallest margin "
                 f"{self.nadal_margin.min():.3f}; {contact}"
             )
+        settled = (
+            "integrated to the end"
+            if self.settled_at is None
+            else f"settled, quasi-static from s = {self.speed * self.settled_at:.1f} m "
+            f"(t = {self.settled_at:.2f} s)"
+        )
         lines.append(
-            f"steady state reached: {self.steady_state_reached}; wall time "
+            f"steady state reached: {self.steady_state_reached} ({settled}); wall time "
             f"{self.wall_time:.3f} s ({self.solver})"
         )
         lines += [f"note: {n}" for n in self.notes]
@@ -556,6 +565,8 @@ class CurvingResult:
             ],
             "bumpstop_engaged": [bool(b) for b in self.bumpstop_engaged],
             "steady_state_reached": self.steady_state_reached,
+            "settled_at_s": self.settled_at,
+            "settled_at_m": None if self.settled_at is None else self.speed * self.settled_at,
             "index_values": self.options.index_values,
             "within_domain": not violations,
             "domain_violations": violations,
@@ -694,6 +705,7 @@ def evaluate_history(
         tread_normal_force=tread,
         wheelset_x=tuple(float(x) for x in wheelset_x(vehicle)),
         normal_load_demand=normal_load_demand(vehicle, case, speed, t),
+        settled_at=getattr(history, "settled_at", None),  # absent on a history-like object
     )
 
 

@@ -41,6 +41,7 @@ from functools import cached_property
 import numpy as np
 from railmdo.vehiclemodels.layout import WHEELSETS, build_layout, lateral_labels
 from railmdo.vehiclemodels.port import CurvingLinearPart
+from railmdo.vehiclemodels.tracing import TraceOps, compile_function
 from railmdo.vehiclemodels.track import CurveCase, NumpyOps, TrackInputError, check_declared
 from railmdo.vehiclemodels.vehicle import GRAVITY, Vehicle, _param
 from railmdo.vehiclemodels.wheelrail import WheelsetContactParameters, wheelset_forces
@@ -108,6 +109,21 @@ class CurvingOptions:
         window by less than this fraction of its size (plus 1e-6 absolute) (> 0 and < 1).
     index_values
         Which values enter C_p by default: "peak" (maximum over the run) or "steady".
+    settled_switch
+        Switch to the quasi-static solution once the run has settled (True, the default):
+        when every wheelset is in the constant-radius curve and every rate stays below
+        ``settled_rate`` for ``settled_hold`` seconds, the rest of the curve is the
+        quasi-static solution (:meth:`CurvingModel.settled_solution`; it equals the settled
+        dynamic state), and the history says where (``settled_at``). False integrates the
+        whole curve. A backend that does not monitor its run integrates the whole curve.
+    settled_rate
+        Settled-state threshold (> 0 and < 1): every lateral, roll and yaw rate of the 17
+        lateral coordinates below it (m/s, rad/s), and each wheelset's spin-rate perturbation
+        varying by less than it (rad/s) over the hold (default 1e-4: in the default case the
+        states then lie within about 1e-5 m and rad of the settled state).
+    settled_hold
+        How long the rates must stay below ``settled_rate``, s (> 0 and < 10; default 0.5,
+        half a period of the car body's slowest lateral mode).
     """
 
     flange_clearance: float = _param("m", 0.0, 0.03, default=0.008)
@@ -122,9 +138,16 @@ class CurvingOptions:
     steady_window: float = _param("s", 0.0, 10.0, default=1.0)
     steady_tolerance: float = _param("", 0.0, 1.0, default=2e-3)
     index_values: str = "peak"
+    settled_switch: bool = True
+    settled_rate: float = _param("m/s, rad/s", 0.0, 1.0, default=1e-4)
+    settled_hold: float = _param("s", 0.0, 10.0, default=0.5)
 
     def __post_init__(self) -> None:
         check_declared(self, CurvingInputError)
+        if not isinstance(self.settled_switch, bool):
+            raise CurvingInputError(
+                f"settled_switch: must be True or False (got {self.settled_switch!r})"
+            )
         mu = self.friction_coefficient
         if mu is not None and (
             isinstance(mu, bool) or not isinstance(mu, (int, float)) or not 0.0 < mu < 1.0
@@ -162,9 +185,27 @@ def check_case_fits(vehicle: Vehicle, case: CurveCase) -> None:
         )
 
 
+class _Vec(tuple):
+    """A short vector of plain floats (the contact law's 2- and 3-vectors): sums and
+    products by a scalar, elementwise, without numpy's per-call cost on three entries."""
+
+    __slots__ = ()
+
+    def __add__(self, other):
+        return _Vec([a + b for a, b in zip(self, other, strict=True)])
+
+    __radd__ = __add__
+
+    def __mul__(self, s):
+        return _Vec([a * s for a in self])
+
+    __rmul__ = __mul__
+
+
 class _FloatOps:
     """Plain-float operations: the numpy right-hand side works on scalars, where Python floats
-    are about 20 times faster than numpy's ufuncs."""
+    are about 20 times faster than numpy's ufuncs (and :class:`_Vec` than numpy's short
+    vectors)."""
 
     minimum = staticmethod(min)
     maximum = staticmethod(max)
@@ -187,19 +228,34 @@ class _FloatOps:
 
     @staticmethod
     def vector(entries):
-        return np.array(entries, dtype=float)
+        return _Vec([float(e) for e in entries])
 
     @staticmethod
     def norm(v):
-        return math.sqrt(float(v @ v))
+        return math.sqrt(sum(a * a for a in v))
 
     @staticmethod
     def mult(v, w):
-        return v * w
+        return _Vec([a * b for a, b in zip(v, w, strict=True)])
 
     @staticmethod
     def scale(s, v):
-        return s * v
+        return _Vec([a * s for a in v])
+
+
+class _BatchOps(NumpyOps):
+    """:class:`NumpyOps` over a batch of states (arrays of one length, or floats): vectors
+    filled in place rather than broadcast and stacked (a tenth of the cost)."""
+
+    @staticmethod
+    def vector(entries):
+        n = next((len(e) for e in entries if np.ndim(e)), None)
+        if n is None:
+            return np.array(entries, dtype=float)
+        out = np.empty((len(entries), n))
+        for i, e in enumerate(entries):
+            out[i] = e
+        return out
 
 
 @dataclass(frozen=True)
@@ -606,26 +662,57 @@ class CurvingModel:
     # --- the right-hand side (numpy) -----------------------------------------------------
 
     def forces(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """All generalized forces except -K q - C q' (21,), numpy, vectorized over wheelsets."""
-        V, case, ops = self.speed, self.case, _FloatOps
-        s = float(V * t)
+        """All generalized forces except -K q - C q' at time ``t``: (21,) for one state q, qd
+        (21,), or (21, n) for n states (21, n) at once (numpy over the states: one call for
+        every column of a difference Jacobian). One state is evaluated by
+        :attr:`compiled_forces`, the same operations as straight-line code."""
+        if np.ndim(q) == 2:
+            return self._forces(t, q, qd, _BatchOps, _FloatOps)
+        return np.array(self.compiled_forces(float(t), list(map(float, q)), list(map(float, qd))))
+
+    @cached_property
+    def compiled_forces(self):
+        """:meth:`forces` of one state as one straight-line Python function of floats,
+        ``f(t, q, qd) -> list`` (q, qd sequences of 21 floats): :meth:`_forces` traced once
+        (:func:`railmdo.vehiclemodels.tracing.compile_function`)."""
+
+        def traced(t, q, qd):
+            q, qd = np.array(q, dtype=object), np.array(qd, dtype=object)
+            return self._forces(t, q, qd, TraceOps, TraceOps).tolist()
+
+        return compile_function(traced, (0, N_DOF, N_DOF), "curving_forces")[0]
+
+    def _forces(self, t, q, qd, ops, tops) -> np.ndarray:
+        """:meth:`forces` with the state's operations ``ops`` and the time inputs'
+        ``tops`` (floats, numpy over states, or traced)."""
+        V, case = self.speed, self.case
+        batch = np.ndim(q) == 2
+        f = np.zeros(np.shape(q), dtype=np.asarray(q).dtype)
+
+        def column(v):  # a per-coordinate vector of time inputs against the states' shape
+            v = np.asarray(v, f.dtype)
+            return v[:, None] if batch else v
+
+        s = V * t
         x = self.x
-        dk = case.kappa_rate(s, ops)
-        f = np.zeros(N_DOF)
-        plane = [self.plane_force(b, t, ops) for b in range(len(_LATERAL))]
-        f[_LATERAL] = plane
-        f[_YAW] = self.yaw_inertia * V * V * dk
-        theta = [case.theta(s + xw, ops) for xw in self._xw]
-        dtheta = [V * case.theta_rate(s + xw, ops) for xw in self._xw]
-        f -= self.K_roll @ theta + self.C_roll @ dtheta
+        dk = case.kappa_rate(s, tops)
+        plane = [self.plane_force(b, t, tops) for b in range(len(_LATERAL))]
+        f[_LATERAL] += column(plane)
+        f[_YAW] += column(self.yaw_inertia * V * V * dk)
+        theta = [case.theta(s + xw, tops) for xw in self._xw]
+        dtheta = [V * case.theta_rate(s + xw, tops) for xw in self._xw]
+        f -= column(self.K_roll @ theta + self.C_roll @ dtheta)
         rolls = [roll for _, roll, _ in BODY_DOFS]
-        f += self.K_gravity[:, rolls] @ [case.theta(s + float(xb), ops) for xb in x[:3]]
+        f += column(self.K_gravity[:, rolls] @ [case.theta(s + float(xb), tops) for xb in x[:3]])
         # the state's part of each wheelset's half load difference, all four at once
         halves = self.load_K @ q + self.load_C @ qd
-        halves = (halves + self.load_Ktheta @ theta + self.load_Ctheta @ dtheta).tolist()
-        ql, qdl = q.tolist(), qd.tolist()
+        halves = halves + column(self.load_Ktheta @ theta + self.load_Ctheta @ dtheta)
+        if batch:
+            ql, qdl = q, qd
+        else:
+            ql, qdl, halves = q.tolist(), qd.tolist(), halves.tolist()
         for w, (iy, ipsi, ib) in enumerate(WHEELSET_DOFS):
-            tr = self.wheelset_track(w, t, ops)
+            tr = self.wheelset_track(w, t, tops)
             left, right = self._split_loads(w, halves[w], ql[iy], tr, ops, plane=plane[3 + w])
             inputs = {
                 "theta": tr["theta"],
@@ -650,9 +737,35 @@ class CurvingModel:
             f[ib] += g["generalized"][2]
         car = ql[0:3]
         for b in range(2):
-            g, _ = self.bump_stop(b, car, ql[3 + 3 * b : 6 + 3 * b], _FloatOps)
+            g, _ = self.bump_stop(b, car, ql[3 + 3 * b : 6 + 3 * b], ops)
             f[list(BODY_DOFS[0] + BODY_DOFS[1 + b])] += g
         return f
+
+    def force_jacobian(
+        self, t: float, q: np.ndarray, qd: np.ndarray, columns=None, vectorized: bool = True
+    ):
+        """Forward-difference derivatives of :meth:`forces` at one state: ``(f, J)`` with f
+        (21,) and J = d f / d [q, q'] (21, 42), every perturbed state in one vectorized
+        evaluation (``vectorized``; else one :attr:`compiled_forces` call each, faster once
+        it is compiled). ``columns``: the only columns to compute (indices into [q, q'], the
+        rest left zero); by default all but the spin angles', which enter no force."""
+        x0 = np.concatenate([q, qd])
+        if columns is None:
+            columns = [j for j in range(2 * N_DOF) if not 17 <= j < N_DOF]
+        # steps: the square root of the machine epsilon times the size (or a typical size:
+        # 10 mm / 10 mrad for coordinates, 0.1 m/s / 0.1 rad/s for rates)
+        typical = np.where(np.arange(2 * N_DOF) < N_DOF, 1e-2, 1e-1)
+        h = (1.5e-8 * np.maximum(np.abs(x0), typical))[columns]
+        X = np.repeat(x0[:, None], len(columns) + 1, axis=1)
+        X[columns, np.arange(1, len(columns) + 1)] += h
+        if vectorized:
+            F = self.forces(t, X[:N_DOF], X[N_DOF:])
+        else:
+            fn, t = self.compiled_forces, float(t)
+            F = np.array([fn(t, x[:N_DOF], x[N_DOF:]) for x in X.T.tolist()]).T
+        J = np.zeros((N_DOF, 2 * N_DOF))
+        J[:, columns] = (F[:, 1:] - F[:, :1]) / h
+        return F[:, 0], J
 
     def rhs(self):
         """``f(t, x)`` for x = [q, q'] (42,), for scipy's ``solve_ivp``."""
@@ -719,6 +832,69 @@ class CurvingModel:
             )
         return state(best)
 
+    @property
+    def full_curve_time(self) -> float:
+        """Time (s) from which every body is in the constant-radius curve and every input is
+        constant: the last of :meth:`input_breaks` (the rear wheelset entering the full
+        curve)."""
+        breaks = self.input_breaks()
+        return float(breaks[-1]) if len(breaks) else self.quiet_until
+
+    def settled_solution(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The quasi-static solution (:meth:`quasi_static`'s equations: every rate zero but
+        the spin rates, every acceleration zero) by Newton's method from a settled state
+        ``q``, ``qd`` (21 each, frame coordinates) in the full curve, with the difference
+        Jacobian of :meth:`force_jacobian`. Returns ``(q, qdot)``: the 17 lateral coordinates
+        and the 4 spin rates solved, the spin angles those of ``q``. Raises RuntimeError if
+        the residual does not fall below 1e-9 of the static wheel load."""
+        t = self.steady_time()
+        q, rates = np.array(q, float), np.zeros(N_DOF)
+        rates[17:] = np.asarray(qd, float)[17:]
+        unknown = list(range(17)) + list(range(N_DOF + 17, 2 * N_DOF))  # q[:17], q'[17:]
+        KC = np.hstack([self.K, self.C])[:, unknown]
+        # a chord iteration: the Jacobian of the settled state is kept while the residual
+        # falls by at least half per step (the start is near the solution), else renewed
+        worst, previous, J, fresh = np.inf, np.inf, None, False
+        for _ in range(30):
+            if J is None:
+                f, dF = self.force_jacobian(t, q, rates, unknown)
+                J, fresh = (dF[:, unknown] - KC) / self.scale, True
+            else:
+                f, fresh = self.forces(t, q[:, None], rates[:, None])[:, 0], False
+            residual = (f - self.K @ q - self.C @ rates) / self.scale
+            worst = float(np.abs(residual).max())
+            if worst <= 1e-9:
+                return q, rates
+            if worst > 0.5 * previous and not fresh:
+                J = None  # converging slowly: again from here with a fresh Jacobian
+                continue
+            previous = worst
+            step = np.linalg.solve(J, -residual)
+            q[:17] += step[:17]
+            rates[17:] += step[17:]
+        raise RuntimeError(
+            f"the settled state's Newton iteration did not converge (largest residual "
+            f"{worst:.2e} of the static wheel load)"
+        )
+
+    def settled_tail(
+        self, t: np.ndarray, q: np.ndarray, qd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A history ``t`` (n,), ``q``, ``qd`` (n, 21) in frame coordinates that stopped
+        settled (:class:`SettleMonitor`) continued to the end of the curve on the
+        ``output_interval`` grid with :meth:`settled_solution` from its last state: the
+        lateral coordinates constant, the spin angles advancing at the settled spin rates.
+        Returns the whole history."""
+        qs, qds = self.settled_solution(q[-1], qd[-1])
+        step = self.options.output_interval
+        tail = np.arange(np.floor(t[-1] / step + 1e-9) + 1, self.end_time / step + 1e-9) * step
+        if not len(tail):
+            return t, q, qd
+        q_tail = np.repeat(qs[None], len(tail), axis=0)
+        q_tail[:, 17:] += (tail - t[-1])[:, None] * qds[17:]
+        qd_tail = np.repeat(qds[None], len(tail), axis=0)
+        return np.concatenate([t, tail]), np.vstack([q, q_tail]), np.vstack([qd, qd_tail])
+
     def _track_guess(self, t: float) -> np.ndarray:
         """The 17 lateral coordinates of every body on its track centreline (yawed with the
         track, wheelsets shifted by the cant's rail shift): a start near the solution, where
@@ -754,6 +930,48 @@ class CurvingModel:
     def scale(self) -> float:
         """Force scale of the residuals (N): the static wheel load."""
         return self.contact.n0
+
+
+class SettleMonitor:
+    """Watches a run for the settled state (``options.settled_switch``): fed the state at the
+    end of each solver step, in order, it answers True once every wheelset has been in the
+    constant-radius curve (:attr:`CurvingModel.full_curve_time`) and every rate of the 17
+    lateral coordinates has stayed below ``options.settled_rate`` (m/s, rad/s), and each
+    spin-rate perturbation within it of its value at the start of the hold (rad/s), for
+    ``options.settled_hold`` seconds. ``settled_at`` is then the time. The rates are those of
+    any coordinates that differ from the frame's by constants in the full curve (the Exudyn
+    route's relative coordinates too). A backend that stops there continues its history with
+    :meth:`CurvingModel.settled_tail`."""
+
+    def __init__(self, model: CurvingModel) -> None:
+        opt = model.options
+        self.enabled = bool(opt.settled_switch)
+        self.after = model.full_curve_time
+        self.rate, self.hold = opt.settled_rate, opt.settled_hold
+        self.since: float | None = None
+        self.spin: np.ndarray | None = None
+        self.settled_at: float | None = None
+
+    def __call__(self, t: float, qd: np.ndarray) -> bool:
+        """Feed the rates ``qd`` (21,) at the end of a step at time ``t`` (s); True when
+        settled (and from then on)."""
+        if self.settled_at is not None:
+            return True
+        if not self.enabled or t < self.after:
+            return False
+        qd = np.asarray(qd, float)
+        quiet = float(np.abs(qd[:17]).max()) < self.rate
+        if quiet and self.spin is not None:
+            quiet = float(np.abs(qd[17:N_DOF] - self.spin).max()) < self.rate
+        if not quiet:
+            self.since, self.spin = None, None
+            return False
+        if self.since is None:
+            self.since, self.spin = t, qd[17:N_DOF].copy()
+        if t - self.since >= self.hold - 1e-12:
+            self.settled_at = float(t)
+            return True
+        return False
 
 
 def build_curving_model(

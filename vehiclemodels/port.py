@@ -294,6 +294,9 @@ class CurvingHistory:
     the post-processing to the quasi-static mass-transfer formula. ``stopped``: why the route
     stopped before the end of the curve (empty when it got there); the history then ends where
     it stopped, so that the analysis can name what ran away before the engine failed.
+    ``settled_at``: the time (s) from which the history is the quasi-static solution, the
+    run having settled (:class:`~railmdo.vehiclemodels.curving_model.SettleMonitor`); None
+    when it was integrated to the end.
     """
 
     time: np.ndarray
@@ -305,3 +308,4 @@ class CurvingHistory:
     solver: str = ""
     wheel_loads: np.ndarray | None = None
     stopped: str = ""
+    settled_at: float | None = None

@@ -102,17 +102,17 @@ def test_result_exports(short_runs, tmp_path):
     assert (tmp_path / "curve.png").stat().st_size > 10_000
 
 
-@pytest.mark.parametrize(
-    "backend",
-    ["exudyn", pytest.param("reference", marks=pytest.mark.slow)],  # a reference run: ~20 s
-)
+@pytest.mark.parametrize("backend", ["exudyn", "reference"])  # a reference run: ~2 s
 def test_simulated_steady_state_equals_quasi_static_solution(backend):
-    """Default case: the end of the curve reached steady state, and it solves the static
-    equations (all rates zero but spin) to 0.1 % in every angle of attack and L/V."""
+    """Default case integrated to the end (no settled switch, which would put the
+    quasi-static solution there): the end of the curve reached steady state, and it solves
+    the static equations (all rates zero but spin) to 0.1 % in every angle of attack and L/V."""
     v = load_vehicle("he_mcphee_2005")
     case = CurveCase()
-    r = curving_performance(v, get_backend(backend), case, 25.0)
-    assert r.steady_state_reached
+    r = curving_performance(
+        v, get_backend(backend), case, 25.0, CurvingOptions(settled_switch=False)
+    )
+    assert r.steady_state_reached and r.settled_at is None
     model = rc.build(v, case, 25.0, CurvingOptions())
     q, qd = model.quasi_static()
     from railmdo.vehiclemodels.curving import evaluate_history
