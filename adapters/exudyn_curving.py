@@ -235,22 +235,26 @@ class TimeInputs:
         # least-squares fits of each degree through the Chebyshev points, for all pieces at once
         fits = [np.linalg.pinv(vander[:n, : d + 1]) for d in range(n)]
         samples = channels((mids[:, None] + halves[:, None] * u).ravel())
-        for name, flat in samples.items():
-            values = flat.reshape(len(mids), -1)
-            scale = np.abs(values).max()
-            for degree in range(-1, n):
-                if degree < 0:
-                    coef = np.zeros((len(mids), 0))
-                else:
-                    coef = values[:, :n] @ fits[degree].T
-                worst = np.abs(coef @ vander[:, : degree + 1].T - values).max()
-                if worst <= self.TOLERANCE * scale:
-                    break
-            else:
-                raise RuntimeError(
-                    f"input {name} departs from a quintic between the track's kinks by "
-                    f"{worst / scale:.1e} of its size (tolerance {self.TOLERANCE:g})"
-                )
+        names = list(samples)
+        # every channel at once: values (channels, pieces, 11 points); per degree the fits
+        # and their worst misfit relative to each channel's size, the lowest passing degree
+        values = np.stack([np.asarray(samples[k]).reshape(len(mids), -1) for k in names])
+        scale = np.abs(values).max(axis=(1, 2))
+        coefs = [np.zeros(values.shape[:2] + (0,))]
+        misfit = [np.abs(values).max(axis=(1, 2))]
+        for degree in range(n):
+            coef = values[:, :, :n] @ fits[degree].T
+            coefs.append(coef)
+            misfit.append(np.abs(coef @ vander[:, : degree + 1].T - values).max(axis=(1, 2)))
+        ok = np.array(misfit) <= self.TOLERANCE * scale  # (degrees + 1, channels)
+        if not ok.any(axis=0).all():
+            c = int(np.flatnonzero(~ok.any(axis=0))[0])
+            raise RuntimeError(
+                f"input {names[c]} departs from a quintic between the track's kinks by "
+                f"{misfit[-1][c] / scale[c]:.1e} of its size (tolerance {self.TOLERANCE:g})"
+            )
+        for c, name in enumerate(names):
+            coef = coefs[int(ok[:, c].argmax())][c]
             # in tau = t - t_mid = half u: the compiled Horner scheme skips the scaling
             self.table[name] = coef / halves[:, None] ** np.arange(coef.shape[1])
             self.reals[name] = [_named(f"{name}_{k}_{tag}", 0.0) for k in range(coef.shape[1])]

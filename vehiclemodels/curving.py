@@ -50,6 +50,7 @@ from railmdo.vehiclemodels.curving_model import (
     BODY_DOFS,
     CURVING_COORDINATES,
     WHEELSET_DOFS,
+    BatchOps,
     CurvingInputError,
     CurvingModel,
     CurvingOptions,
@@ -651,29 +652,38 @@ def evaluate_history(
     model = contact_model(vehicle, case, speed, options)
     t, q, qd = history.time, history.q, history.qdot
     n = len(t)
-    aoa, ylat = np.zeros((n, 4)), np.zeros((n, 4))
-    lat, vert, flange, tg, tread = (np.zeros((n, 8)) for _ in range(5))
     loads = history.wheel_loads
-    for w, (iy, ipsi, ib) in enumerate(WHEELSET_DOFS):
-        g = model.wheelset(
-            w,
-            t,
-            q[:, iy],
-            q[:, ipsi],
-            q[:, ib],
-            qd[:, iy],
-            qd[:, ipsi],
-            qd[:, ib],
-            loads=None if loads is None else (loads[:, 2 * w], loads[:, 2 * w + 1]),
-        )
-        aoa[:, w], ylat[:, w] = g["psi_rel"], g["y_rel"]
-        for k, s_k in enumerate((1.0, -1.0)):
-            col = 2 * w + k
-            lat[:, col] = -s_k * g["rail_lateral"][k]  # wheel on rail, towards the field side
-            vert[:, col] = g["vertical"][k]
-            flange[:, col] = g["flange_normal"][k]
-            tread[:, col] = g["tread_normal"][k]
-            tg[:, col] = g["tgamma"][k]
+    # the four wheelsets in one evaluation over time (wheelset-major: 4 n samples)
+    iy, ipsi, ib = (list(d) for d in zip(*WHEELSET_DOFS, strict=True))
+
+    def stacked(a: np.ndarray) -> np.ndarray:
+        return a.T.ravel()
+
+    g = model.wheelset(
+        np.repeat(np.arange(4), n),
+        np.tile(t, 4),
+        stacked(q[:, iy]),
+        stacked(q[:, ipsi]),
+        stacked(q[:, ib]),
+        stacked(qd[:, iy]),
+        stacked(qd[:, ipsi]),
+        stacked(qd[:, ib]),
+        BatchOps,
+        loads=None if loads is None else (stacked(loads[:, 0::2]), stacked(loads[:, 1::2])),
+    )
+
+    def per_wheelset(v) -> np.ndarray:  # (4 n,) -> (n, 4)
+        return np.broadcast_to(v, (4 * n,)).reshape(4, n).T
+
+    def per_wheel(pair, sign=(1.0, 1.0)) -> np.ndarray:  # left, right -> (n, 8), 1L 1R 2L ..
+        out = np.empty((n, 8))
+        out[:, 0::2], out[:, 1::2] = (s * per_wheelset(v) for s, v in zip(sign, pair, strict=True))
+        return out
+
+    aoa, ylat = per_wheelset(g["psi_rel"]), per_wheelset(g["y_rel"])
+    lat = per_wheel(g["rail_lateral"], (-1.0, 1.0))  # wheel on rail, towards the field side
+    vert, flange = per_wheel(g["vertical"]), per_wheel(g["flange_normal"])
+    tread, tg = per_wheel(g["tread_normal"]), per_wheel(g["tgamma"])
     bump_d, bump_f = np.zeros((n, 2)), np.zeros((n, 2))
     car = [q[:, i] for i in BODY_DOFS[0]]
     for b in range(2):

@@ -243,7 +243,7 @@ class _FloatOps:
         return _Vec([a * s for a in v])
 
 
-class _BatchOps(NumpyOps):
+class BatchOps(NumpyOps):
     """:class:`NumpyOps` over a batch of states (arrays of one length, or floats): vectors
     filled in place rather than broadcast and stacked (a tenth of the cost)."""
 
@@ -667,7 +667,7 @@ class CurvingModel:
         every column of a difference Jacobian). One state is evaluated by
         :attr:`compiled_forces`, the same operations as straight-line code."""
         if np.ndim(q) == 2:
-            return self._forces(t, q, qd, _BatchOps, _FloatOps)
+            return self._forces(t, q, qd, BatchOps, _FloatOps)
         return np.array(self.compiled_forces(float(t), list(map(float, q)), list(map(float, qd))))
 
     @cached_property

@@ -388,9 +388,11 @@ def _indices(result: CurvingResult, values: str) -> np.ndarray:
 
 
 def end_state(backend: Backend, preset: str, case: dict, speed: float) -> Measurement:
-    """Angles of attack (mrad) and L/V at the end of the curve of the backend's run;
+    """Angles of attack (mrad) and L/V at the end of the curve of the backend's run,
+    integrated to the end (the settled switch would put the quasi-static solution there);
     CaseFailure if the run did not reach steady state."""
-    r = simulate(backend, preset, case, speed)
+    options = CurvingOptions(settled_switch=False)
+    r = curving_performance(load_vehicle(preset), backend, CurveCase(**case), speed, options)
     if not r.steady_state_reached:
         raise CaseFailure("the run did not reach steady state by the end of the curve")
     return Measurement(_indices(r, "steady"), {"result": r})
