@@ -211,13 +211,23 @@ class TimeInputs:
     and come out exact to round-off; the wheel loads and cos(theta) are trigonometric in a
     linear cant and well inside the tolerance; a channel that no quintic matches raises.
     :meth:`select` sets the named coefficients of the piece containing ``t``.
+
+    ``leaves``: channels that the expressions use many times over (the cant, its rate and the
+    curvature at each wheelset: the rail shift r0 theta and the relative velocity enter every
+    creepage), each one named real that :meth:`select` sets to the piece's polynomial at ``t``:
+    one leaf instead of a Horner scheme at every use. Exudyn's pre-step function receives the
+    time of the step's end, at which the implicit scheme evaluates that step's forces (the
+    histories are bit-identical to the Horner schemes').
     """
 
     MAX_DEGREE = 5
     TOLERANCE = 1e-10
 
     def __init__(
-        self, model: CurvingModel, channels: Callable[[np.ndarray], dict[str, np.ndarray]]
+        self,
+        model: CurvingModel,
+        channels: Callable[[np.ndarray], dict[str, np.ndarray]],
+        leaves: tuple[str, ...] = (),
     ) -> None:
         self.starts = np.concatenate([[0.0], model.input_breaks()])
         ends = np.concatenate([self.starts[1:], [model.end_time]])
@@ -230,6 +240,7 @@ class TimeInputs:
         self.t_mid = _named(f"t_mid_{tag}", 0.0)
         self.mids = mids
         self.reals: dict[str, list] = {}
+        self.leaves: dict[str, object] = {}
         self.table: dict[str, np.ndarray] = {}
         vander = np.polynomial.polynomial.polyvander(u, self.MAX_DEGREE)  # (11, n)
         # least-squares fits of each degree through the Chebyshev points, for all pieces at once
@@ -257,13 +268,21 @@ class TimeInputs:
             coef = coefs[int(ok[:, c].argmax())][c]
             # in tau = t - t_mid = half u: the compiled Horner scheme skips the scaling
             self.table[name] = coef / halves[:, None] ** np.arange(coef.shape[1])
-            self.reals[name] = [_named(f"{name}_{k}_{tag}", 0.0) for k in range(coef.shape[1])]
+            if name in leaves:
+                self.leaves[name] = _named(f"{name}_{tag}", 0.0)
+            else:
+                self.reals[name] = [_named(f"{name}_{k}_{tag}", 0.0) for k in range(len(coef[0]))]
         self.ends = ends
         self.piece, self.low, self.high = -1, 1.0, 0.0
+        self.leaf_table: list = []
+        self.tau_origin = 0.0
         self.select(0.0)
 
     def expr(self, name: str, t):
-        """The channel at the solver's time ``t`` (symbolic; Horner in t - t_mid)."""
+        """The channel at the solver's time ``t`` (symbolic; Horner in t - t_mid), or its
+        leaf (set per step)."""
+        if name in self.leaves:
+            return self.leaves[name]
         c = self.reals[name]
         if not c:
             return 0.0
@@ -276,18 +295,33 @@ class TimeInputs:
         return out
 
     def select(self, t: float) -> bool:
-        """Set the coefficients of the piece containing ``t``; True (for Exudyn's pre-step)."""
-        if self.low <= t < self.high:  # most steps: still in the same piece
-            return True
-        piece = max(bisect.bisect_right(self.starts, t + 1e-12) - 1, 0)
-        if piece != self.piece:
-            self.piece = piece
-            self.low = float(self.starts[piece]) - 1e-12
-            self.high = float(self.ends[piece]) - 1e-12
-            self.t_mid.SetValue(float(self.mids[piece]))
-            for name, reals in self.reals.items():
-                for real, value in zip(reals, self.table[name][piece], strict=True):
-                    real.SetValue(float(value))
+        """Set the coefficients of the piece containing ``t`` and the leaves at ``t``; True (for
+        Exudyn's pre-step)."""
+        if not self.low <= t < self.high:  # most steps: still in the same piece
+            piece = max(bisect.bisect_right(self.starts, t + 1e-12) - 1, 0)
+            if piece != self.piece:
+                self.piece = piece
+                self.low = float(self.starts[piece]) - 1e-12
+                self.high = float(self.ends[piece]) - 1e-12
+                self.t_mid.SetValue(float(self.mids[piece]))
+                for name, reals in self.reals.items():
+                    for real, value in zip(reals, self.table[name][piece], strict=True):
+                        real.SetValue(float(value))
+                # a leaf constant on the piece is set once; the others at every step
+                self.leaf_table = []
+                for name, real in self.leaves.items():
+                    coefficients = self.table[name][piece].tolist()
+                    if any(coefficients[1:]):
+                        self.leaf_table.append((real, coefficients[::-1]))
+                    else:
+                        real.SetValue(coefficients[0] if coefficients else 0.0)
+                self.tau_origin = float(self.mids[piece])
+        tau = t - self.tau_origin
+        for real, coefficients in self.leaf_table:
+            value = 0.0
+            for c in coefficients:  # Horner, highest degree first
+                value = c + tau * value
+            real.SetValue(value)
         return True
 
 
@@ -344,8 +378,9 @@ def _linear_with_loads(model: CurvingModel) -> tuple[np.ndarray, np.ndarray, np.
 
 def build_system(model: CurvingModel):
     """Build and assemble the Exudyn system of a curving model; returns (system container,
-    main system, nodes, recorder, sensors, settle monitor). The pre-step function stops the
-    integration once the monitor finds the run settled (``options.settled_switch``)."""
+    main system, nodes, recorder, sensors, settle monitor, time inputs). The pre-step function
+    stops the integration once the monitor finds the run settled
+    (``options.settled_switch``)."""
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     nodes = [
@@ -395,7 +430,8 @@ def build_system(model: CurvingModel):
     )
     rec = _Recorder(mbs)
     ops = SymbolicOps
-    inputs = TimeInputs(model, time_channels(model))
+    leaves = tuple(f"{key}{w}" for w in range(4) for key in TRACK_INPUTS)
+    inputs = TimeInputs(model, time_channels(model), leaves)
 
     def forces(t, dofs):
         return [inputs.expr(f"f{d}", t) for d in dofs]
@@ -479,7 +515,7 @@ def build_system(model: CurvingModel):
                 )
             )
     mbs.Assemble()
-    return sc, mbs, nodes, rec, sensors, monitor
+    return sc, mbs, nodes, rec, sensors, monitor, inputs
 
 
 def settings(start: float, end: float, step: float) -> exu.SimulationSettings:
@@ -539,7 +575,7 @@ def simulate(
     :meth:`CurvingModel.integration_segments`, symbolic forces in compiled code)."""
     t0 = time.perf_counter()
     model = build(vehicle, case, speed, options)
-    sc, mbs, nodes, rec, sensors, monitor = build_system(model)
+    sc, mbs, nodes, rec, sensors, monitor, inputs = build_system(model)
     build_time = time.perf_counter() - t0
     t1 = time.perf_counter()
     printing = exu.config.printToConsole
