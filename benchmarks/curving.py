@@ -6,9 +6,10 @@ Prints the medians over the rounds (default 5) of the Exudyn route's whole
 ``curving_performance`` call, its integration, build and post-processing (the rest of the
 call), and the reference route's whole call, each in ms and in units of one 34 x 34
 eigenvalue problem measured in the same rounds (the floor of ``benchmarks/timing.py``), then
-``curving: N eig units`` (the Exudyn whole call), the switch's position and the process CPU
-time per call (which a loaded machine inflates less than the wall time). Target (issue 19):
-at most 60 ms per Exudyn run; the reference route at most 3 s.
+``curving: N eig units`` (the Exudyn whole call), the switch's position, and each route's
+whole call in process CPU time, also against the floor's CPU time (a loaded machine gives
+this process a varying share of a core, which moves wall times far more than CPU times).
+Targets (issue 19): at most 60 ms per Exudyn run; the reference route at most 3 s.
 Run: ``python benchmarks/curving.py [rounds]``.
 """
 
@@ -39,6 +40,7 @@ def main(rounds: int = 5) -> None:
         curving_performance(vehicle, backend, case, 25.0)
     times: dict[str, list[float]] = {}
     floor: list[float] = []
+    floor_cpu: list[float] = []  # the floor in process CPU time, the unit of the CPU figures
     settled: dict[str, float | None] = {}
 
     def add(key: str, value: float) -> None:
@@ -46,9 +48,11 @@ def main(rounds: int = 5) -> None:
 
     for _ in range(rounds):
         for _ in range(20):  # the floor, 20 samples per round beside the runs
-            t0 = time.perf_counter()
-            eig()
-            floor.append(time.perf_counter() - t0)
+            c0, t0 = time.process_time(), time.perf_counter()
+            for _ in range(10):
+                eig()
+            floor.append((time.perf_counter() - t0) / 10)
+            floor_cpu.append((time.process_time() - c0) / 10)
         for name, backend in backends.items():
             c0, t0 = time.process_time(), time.perf_counter()
             r = curving_performance(vehicle, backend, case, 25.0)
@@ -74,15 +78,24 @@ def main(rounds: int = 5) -> None:
         "reference whole call",
     ):
         print(f"  {key:24s} {med[key] * 1e3:9.1f} ms {med[key] / unit:9.0f} eig units")
+    unit_cpu = statistics.median(floor_cpu)
+    print("  process CPU time (a loaded machine's share of a core inflates wall times):")
+    print(f"  one 34x34 eig {unit_cpu * 1e3:.3f} ms of CPU")
     for name in backends:
         at = settled[name]
         where = "integrated to the end" if at is None else f"quasi-static from {at:.2f} s"
-        print(f"  {name:9s} cpu per call {med[f'{name} cpu'] * 1e3:8.1f} ms; {where}")
+        cpu = med[f"{name} cpu"]
+        print(
+            f"  {name:9s} whole call {cpu * 1e3:9.1f} ms CPU {cpu / unit_cpu:9.0f} eig units "
+            f"(CPU); {where}"
+        )
     print(f"curving: {med['exudyn whole call'] / unit:.0f} eig units")
-    met = "met" if med["exudyn whole call"] <= 0.06 else "NOT met"
-    print(f"  target <= 60 ms per Exudyn run: {met}")
-    met = "met" if med["reference whole call"] <= 3.0 else "NOT met"
-    print(f"  target <= 3 s per reference run: {met}")
+    for name, target in (("exudyn", 0.06), ("reference", 3.0)):
+        wall, cpu = med[f"{name} whole call"], med[f"{name} cpu"]
+        print(
+            f"  target <= {target:g} s per {name} run: wall {'met' if wall <= target else 'NOT met'}"
+            f", CPU {'met' if cpu <= target else 'NOT met'}"
+        )
 
 
 if __name__ == "__main__":
