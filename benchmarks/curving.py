@@ -91,11 +91,9 @@ def main(rounds: int = 5) -> None:
         )
     print(f"curving: {med['exudyn whole call'] / unit:.0f} eig units")
     for name, target in (("exudyn", 0.06), ("reference", 3.0)):
-        wall, cpu = med[f"{name} whole call"], med[f"{name} cpu"]
-        print(
-            f"  target <= {target:g} s per {name} run: wall {'met' if wall <= target else 'NOT met'}"
-            f", CPU {'met' if cpu <= target else 'NOT met'}"
-        )
+        wall, cpu = (med[f"{name} {kind}"] <= target for kind in ("whole call", "cpu"))
+        verdict = {True: "met", False: "NOT met"}
+        print(f"  target <= {target:g} s per {name} run: wall {verdict[wall]}, CPU {verdict[cpu]}")
 
 
 if __name__ == "__main__":
