@@ -895,6 +895,21 @@ class CurvingModel:
         qd_tail = np.repeat(qds[None], len(tail), axis=0)
         return np.concatenate([t, tail]), np.vstack([q, q_tail]), np.vstack([qd, qd_tail])
 
+    @cached_property
+    def compiled_spin_moments(self) -> list:
+        """Per wheelset, its spin moment (N m) at rest but for the spin-rate perturbation, as
+        straight-line code: ``f(t, y, psi, rate, Q_left, Q_right) -> [moment]`` (frame y, yaw,
+        rad/s, N): :meth:`wheelset` traced once, the quasi-static route's inner solve."""
+
+        def moment(w):
+            def traced(t, y, psi, rate, left, right):
+                g = self.wheelset(w, t, y, psi, 0.0, 0.0, 0.0, rate, TraceOps, (left, right))
+                return [g["generalized"][2]]
+
+            return compile_function(traced, (0,) * 6, f"spin_moment_{w}")[0]
+
+        return [moment(w) for w in range(4)]
+
     def _track_guess(self, t: float) -> np.ndarray:
         """The 17 lateral coordinates of every body on its track centreline (yawed with the
         track, wheelsets shifted by the cant's rail shift): a start near the solution, where
@@ -913,10 +928,11 @@ class CurvingModel:
         """Spin-rate perturbation (rad/s) at which wheelset w's spin moment vanishes, at the
         wheel loads ``loads`` (N)."""
         bound = 0.1 * self.speed / self.contact.r0  # a longitudinal creepage of 10 %
+        moment, args = self.compiled_spin_moments[w], (float(t), float(y), float(psi))
+        loads = tuple(map(float, loads))
 
         def spin(rate):
-            g = self.wheelset(w, t, float(y), float(psi), 0.0, 0.0, 0.0, rate, _FloatOps, loads)
-            return g["generalized"][2]
+            return moment(*args, rate, *loads)[0]
 
         low, high = spin(-bound), spin(bound)
         if low * high > 0.0:

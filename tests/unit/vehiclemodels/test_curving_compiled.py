@@ -93,3 +93,17 @@ def test_tracing_folds_constants_shares_subexpressions_and_refuses_branches():
 
     with pytest.raises(TypeError, match="ops namespace"):
         compile_function(branching, (0,))
+
+
+def test_compiled_spin_moments_equal_the_generic_wheelset_forces(model):
+    """The quasi-static route's inner solve reads each wheelset's spin moment from straight-line
+    code: the same as :meth:`CurvingModel.wheelset` with plain floats, flanging or not."""
+    rng = np.random.default_rng(5)
+    for w in range(4):
+        for _ in range(6):
+            t = float(rng.uniform(0.0, model.end_time))
+            y, psi = rng.normal() * 6e-3 + rng.choice([-0.011, 0.011]), rng.normal() * 3e-3
+            rate, loads = rng.normal() * 0.5, tuple(rng.uniform(3e4, 7e4, 2))
+            g = model.wheelset(w, t, y, psi, 0.0, 0.0, 0.0, rate, _FloatOps, loads)
+            compiled = model.compiled_spin_moments[w](t, y, psi, rate, *loads)[0]
+            assert compiled == pytest.approx(g["generalized"][2], rel=1e-13, abs=1e-9)
