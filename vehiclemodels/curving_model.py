@@ -882,10 +882,14 @@ class CurvingModel:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A history ``t`` (n,), ``q``, ``qd`` (n, 21) in frame coordinates that stopped
         settled (:class:`SettleMonitor`) continued to the end of the curve on the
-        ``output_interval`` grid with :meth:`settled_solution` from its last state: the
-        lateral coordinates constant, the spin angles advancing at the settled spin rates.
-        Returns the whole history."""
-        qs, qds = self.settled_solution(q[-1], qd[-1])
+        ``output_interval`` grid with :meth:`settled_solution` from its last state (should
+        Newton fail, :meth:`quasi_static` from there): the lateral coordinates constant, the
+        spin angles advancing at the settled spin rates. Returns the whole history."""
+        try:
+            qs, qds = self.settled_solution(q[-1], qd[-1])
+        except RuntimeError:  # Newton from the settled state failed: the global solver
+            qs, qds = self.quasi_static(q[-1][:17])
+            qs[17:] = q[-1][17:]
         step = self.options.output_interval
         tail = np.arange(np.floor(t[-1] / step + 1e-9) + 1, self.end_time / step + 1e-9) * step
         if not len(tail):

@@ -107,3 +107,19 @@ def test_compiled_spin_moments_equal_the_generic_wheelset_forces(model):
             g = model.wheelset(w, t, y, psi, 0.0, 0.0, 0.0, rate, _FloatOps, loads)
             compiled = model.compiled_spin_moments[w](t, y, psi, rate, *loads)[0]
             assert compiled == pytest.approx(g["generalized"][2], rel=1e-13, abs=1e-9)
+
+
+def test_settled_tail_falls_back_to_the_global_solver(model, monkeypatch):
+    """Should Newton fail from the settled state, the tail is the global solver's solution."""
+    q_qs, qd_qs = model.quasi_static()
+    t = np.array([14.0, 14.01])
+    q, qd = np.repeat(q_qs[None], 2, axis=0), np.repeat(qd_qs[None], 2, axis=0)
+
+    def fail(*args):
+        raise RuntimeError("no convergence")
+
+    monkeypatch.setattr(type(model), "settled_solution", fail)
+    times, q_all, qd_all = model.settled_tail(t, q, qd)
+    assert times[-1] == pytest.approx(model.end_time) and len(times) == len(q_all)
+    np.testing.assert_allclose(q_all[-1, :17], q_qs[:17], atol=1e-10)
+    np.testing.assert_allclose(qd_all[-1], qd_qs, atol=1e-9)
