@@ -55,6 +55,7 @@ from railmdo.vehiclemodels.curving_model import (
     WHEELSET_DOFS,
     CurvingModel,
     CurvingOptions,
+    SettleMonitor,
     build_curving_model,
 )
 from railmdo.vehiclemodels.layout import LATERAL_COORDINATES, RIGID_INDEX, WHEELSETS, build_layout
@@ -210,13 +211,23 @@ class TimeInputs:
     and come out exact to round-off; the wheel loads and cos(theta) are trigonometric in a
     linear cant and well inside the tolerance; a channel that no quintic matches raises.
     :meth:`select` sets the named coefficients of the piece containing ``t``.
+
+    ``leaves``: channels that the expressions use many times over (the cant, its rate and the
+    curvature at each wheelset: the rail shift r0 theta and the relative velocity enter every
+    creepage), each one named real that :meth:`select` sets to the piece's polynomial at ``t``:
+    one leaf instead of a Horner scheme at every use. Exudyn's pre-step function receives the
+    time of the step's end, at which the implicit scheme evaluates that step's forces (the
+    histories are bit-identical to the Horner schemes').
     """
 
     MAX_DEGREE = 5
     TOLERANCE = 1e-10
 
     def __init__(
-        self, model: CurvingModel, channels: Callable[[np.ndarray], dict[str, np.ndarray]]
+        self,
+        model: CurvingModel,
+        channels: Callable[[np.ndarray], dict[str, np.ndarray]],
+        leaves: tuple[str, ...] = (),
     ) -> None:
         self.starts = np.concatenate([[0.0], model.input_breaks()])
         ends = np.concatenate([self.starts[1:], [model.end_time]])
@@ -229,36 +240,49 @@ class TimeInputs:
         self.t_mid = _named(f"t_mid_{tag}", 0.0)
         self.mids = mids
         self.reals: dict[str, list] = {}
+        self.leaves: dict[str, object] = {}
         self.table: dict[str, np.ndarray] = {}
         vander = np.polynomial.polynomial.polyvander(u, self.MAX_DEGREE)  # (11, n)
         # least-squares fits of each degree through the Chebyshev points, for all pieces at once
         fits = [np.linalg.pinv(vander[:n, : d + 1]) for d in range(n)]
         samples = channels((mids[:, None] + halves[:, None] * u).ravel())
-        for name, flat in samples.items():
-            values = flat.reshape(len(mids), -1)
-            scale = np.abs(values).max()
-            for degree in range(-1, n):
-                if degree < 0:
-                    coef = np.zeros((len(mids), 0))
-                else:
-                    coef = values[:, :n] @ fits[degree].T
-                worst = np.abs(coef @ vander[:, : degree + 1].T - values).max()
-                if worst <= self.TOLERANCE * scale:
-                    break
-            else:
-                raise RuntimeError(
-                    f"input {name} departs from a quintic between the track's kinks by "
-                    f"{worst / scale:.1e} of its size (tolerance {self.TOLERANCE:g})"
-                )
+        names = list(samples)
+        # every channel at once: values (channels, pieces, 11 points); per degree the fits
+        # and their worst misfit relative to each channel's size, the lowest passing degree
+        values = np.stack([np.asarray(samples[k]).reshape(len(mids), -1) for k in names])
+        scale = np.abs(values).max(axis=(1, 2))
+        coefs = [np.zeros(values.shape[:2] + (0,))]
+        misfit = [np.abs(values).max(axis=(1, 2))]
+        for degree in range(n):
+            coef = values[:, :, :n] @ fits[degree].T
+            coefs.append(coef)
+            misfit.append(np.abs(coef @ vander[:, : degree + 1].T - values).max(axis=(1, 2)))
+        ok = np.array(misfit) <= self.TOLERANCE * scale  # (degrees + 1, channels)
+        if not ok.any(axis=0).all():
+            c = int(np.flatnonzero(~ok.any(axis=0))[0])
+            raise RuntimeError(
+                f"input {names[c]} departs from a quintic between the track's kinks by "
+                f"{misfit[-1][c] / scale[c]:.1e} of its size (tolerance {self.TOLERANCE:g})"
+            )
+        for c, name in enumerate(names):
+            coef = coefs[int(ok[:, c].argmax())][c]
             # in tau = t - t_mid = half u: the compiled Horner scheme skips the scaling
             self.table[name] = coef / halves[:, None] ** np.arange(coef.shape[1])
-            self.reals[name] = [_named(f"{name}_{k}_{tag}", 0.0) for k in range(coef.shape[1])]
+            if name in leaves:
+                self.leaves[name] = _named(f"{name}_{tag}", 0.0)
+            else:
+                self.reals[name] = [_named(f"{name}_{k}_{tag}", 0.0) for k in range(len(coef[0]))]
         self.ends = ends
         self.piece, self.low, self.high = -1, 1.0, 0.0
+        self.leaf_table: list = []
+        self.tau_origin = 0.0
         self.select(0.0)
 
     def expr(self, name: str, t):
-        """The channel at the solver's time ``t`` (symbolic; Horner in t - t_mid)."""
+        """The channel at the solver's time ``t`` (symbolic; Horner in t - t_mid), or its
+        leaf (set per step)."""
+        if name in self.leaves:
+            return self.leaves[name]
         c = self.reals[name]
         if not c:
             return 0.0
@@ -271,18 +295,33 @@ class TimeInputs:
         return out
 
     def select(self, t: float) -> bool:
-        """Set the coefficients of the piece containing ``t``; True (for Exudyn's pre-step)."""
-        if self.low <= t < self.high:  # most steps: still in the same piece
-            return True
-        piece = max(bisect.bisect_right(self.starts, t + 1e-12) - 1, 0)
-        if piece != self.piece:
-            self.piece = piece
-            self.low = float(self.starts[piece]) - 1e-12
-            self.high = float(self.ends[piece]) - 1e-12
-            self.t_mid.SetValue(float(self.mids[piece]))
-            for name, reals in self.reals.items():
-                for real, value in zip(reals, self.table[name][piece], strict=True):
-                    real.SetValue(float(value))
+        """Set the coefficients of the piece containing ``t`` and the leaves at ``t``; True (for
+        Exudyn's pre-step)."""
+        if not self.low <= t < self.high:  # most steps: still in the same piece
+            piece = max(bisect.bisect_right(self.starts, t + 1e-12) - 1, 0)
+            if piece != self.piece:
+                self.piece = piece
+                self.low = float(self.starts[piece]) - 1e-12
+                self.high = float(self.ends[piece]) - 1e-12
+                self.t_mid.SetValue(float(self.mids[piece]))
+                for name, reals in self.reals.items():
+                    for real, value in zip(reals, self.table[name][piece], strict=True):
+                        real.SetValue(float(value))
+                # a leaf constant on the piece is set once; the others at every step
+                self.leaf_table = []
+                for name, real in self.leaves.items():
+                    coefficients = self.table[name][piece].tolist()
+                    if any(coefficients[1:]):
+                        self.leaf_table.append((real, coefficients[::-1]))
+                    else:
+                        real.SetValue(coefficients[0] if coefficients else 0.0)
+                self.tau_origin = float(self.mids[piece])
+        tau = t - self.tau_origin
+        for real, coefficients in self.leaf_table:
+            value = 0.0
+            for c in coefficients:  # Horner, highest degree first
+                value = c + tau * value
+            real.SetValue(value)
         return True
 
 
@@ -339,7 +378,9 @@ def _linear_with_loads(model: CurvingModel) -> tuple[np.ndarray, np.ndarray, np.
 
 def build_system(model: CurvingModel):
     """Build and assemble the Exudyn system of a curving model; returns (system container,
-    main system, nodes, recorder, sensors)."""
+    main system, nodes, recorder, sensors, settle monitor, time inputs). The pre-step function
+    stops the integration once the monitor finds the run settled
+    (``options.settled_switch``)."""
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     nodes = [
@@ -389,7 +430,8 @@ def build_system(model: CurvingModel):
     )
     rec = _Recorder(mbs)
     ops = SymbolicOps
-    inputs = TimeInputs(model, time_channels(model))
+    leaves = tuple(f"{key}{w}" for w in range(4) for key in TRACK_INPUTS)
+    inputs = TimeInputs(model, time_channels(model), leaves)
 
     def forces(t, dofs):
         return [inputs.expr(f"f{d}", t) for d in dofs]
@@ -438,8 +480,21 @@ def build_system(model: CurvingModel):
 
         rec.add([nodes[0], nodes[1 + b]], bump)
     inputs.select(model.quiet_until)
-    mbs.SetPreStepUserFunction(lambda mbs, t: inputs.select(t))
-    rec.keep.append(inputs)
+    monitor = SettleMonitor(model)
+    after = monitor.after if monitor.enabled else np.inf
+    order = np.array([i for dofs in NODE_DOFS for i in dofs])
+
+    def pre_step(mbs, t):
+        """Select the inputs' piece; False (stop) once the run has settled."""
+        inputs.select(t)
+        if t < after:
+            return True
+        rates = np.empty(N_DOF)
+        rates[order] = mbs.systemData.GetODE2Coordinates_t()[:N_DOF]
+        return not monitor(t, rates)
+
+    mbs.SetPreStepUserFunction(pre_step)
+    rec.keep.extend([inputs, monitor])
 
     sensors = []
     for n in nodes:
@@ -460,7 +515,7 @@ def build_system(model: CurvingModel):
                 )
             )
     mbs.Assemble()
-    return sc, mbs, nodes, rec, sensors
+    return sc, mbs, nodes, rec, sensors, monitor, inputs
 
 
 def settings(start: float, end: float, step: float) -> exu.SimulationSettings:
@@ -520,7 +575,7 @@ def simulate(
     :meth:`CurvingModel.integration_segments`, symbolic forces in compiled code)."""
     t0 = time.perf_counter()
     model = build(vehicle, case, speed, options)
-    sc, mbs, nodes, rec, sensors = build_system(model)
+    sc, mbs, nodes, rec, sensors, monitor, inputs = build_system(model)
     build_time = time.perf_counter() - t0
     t1 = time.perf_counter()
     printing = exu.config.printToConsole
@@ -539,6 +594,8 @@ def simulate(
                 stopped = why  # the segments before it are the history (a runaway shows there)
                 break
             pieces.append(_stored(mbs, sensors))
+            if monitor.settled_at is not None:
+                break  # the rest of the curve is the quasi-static solution
     finally:
         exu.config.printToConsole = printing
     if not pieces:
@@ -563,6 +620,17 @@ def simulate(
         q[:, ipsi] += tr["yaw"]
         qd[:, iy] += tr["dy"]
         qd[:, ipsi] += tr["dyaw"]
+    settled_at = monitor.settled_at
+    if settled_at is not None:  # the quasi-static solution's time counts as integration
+        t2 = time.perf_counter()
+        t, q, qd = model.settled_tail(t, q, qd)
+        wall += time.perf_counter() - t2
+    solver = (
+        f"exudyn {SOLVER.name} step {options.time_step * 1e3:g} ms, "
+        f"{options.settled_step * 1e3:g} ms from {options.settle_time:g} s after the transition"
+    )
+    if settled_at is not None:
+        solver += f", quasi-static from {settled_at:.2f} s (settled)"
     return CurvingHistory(
         time=t,
         q=q,
@@ -571,11 +639,9 @@ def simulate(
         backend="exudyn",
         wall_time=wall,
         build_time=build_time,
-        solver=(
-            f"exudyn {SOLVER.name} step {options.time_step * 1e3:g} ms, "
-            f"{options.settled_step * 1e3:g} ms from {options.settle_time:g} s after the transition"
-        ),
+        solver=solver,
         stopped=stopped,
+        settled_at=settled_at,
     )
 
 
