@@ -88,3 +88,59 @@ def _sort_filter(u: np.ndarray) -> np.ndarray:
         keep[i] = True
         front = np.vstack([front, p])
     return keep
+
+
+def _normalized_front(points: np.ndarray) -> np.ndarray:
+    """Each criterion scaled over the set: 0 at its best (ideal), 1 at its worst (nadir); a
+    criterion constant over the set is 0 everywhere."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or len(pts) == 0:
+        raise ValueError(f"points: must be a non-empty 2-D array (n, k) (got shape {pts.shape})")
+    if not np.isfinite(pts).all():
+        raise ValueError("points: must be finite")
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    span = np.where(hi > lo, hi - lo, 1.0)
+    return (pts - lo) / span
+
+
+def knee_point(points: np.ndarray) -> int:
+    """Index of the knee of a non-dominated set (n, k), all criteria minimized.
+
+    The knee is the point farthest from the hyperplane through the set's extreme points, on
+    the ideal side (Das 1999; Deb and Gupta 2011's "maximum distance" knee): the design where a
+    small gain in any one criterion costs a large loss in the others, chosen without weights.
+    The criteria are first scaled to [0, 1] over the set (ideal 0, nadir 1), so their units do
+    not matter. The extreme point of criterion i is the point with the lowest value of i (ties:
+    the lowest sum of the others). When the extreme points do not span a hyperplane (two
+    criteria share an extreme point) the plane through the unit intercepts, ``sum f = 1``, is
+    used. One point, or a set where every criterion is constant: index 0.
+    """
+    f = _normalized_front(points)
+    n, k = f.shape
+    if n == 1 or k == 1:
+        return int(np.argmin(f[:, 0])) if k == 1 else 0
+    total = f.sum(axis=1)
+    extremes = np.array([np.lexsort((total - f[:, i], f[:, i]))[0] for i in range(k)])
+    normal = np.ones(k)
+    if len(set(extremes.tolist())) == k:
+        e = f[extremes]
+        try:
+            sol = np.linalg.solve(e, np.ones(k))  # plane n . f = 1 through every extreme point
+            if np.isfinite(sol).all() and np.linalg.cond(e) < 1e12:
+                normal = sol
+        except np.linalg.LinAlgError:
+            pass
+    distance = (1.0 - f @ normal) / np.linalg.norm(normal)  # > 0 on the ideal side
+    return int(np.argmax(distance))
+
+
+def pseudo_weights(points: np.ndarray) -> np.ndarray:
+    """Pseudo-weights (n, k) of a non-dominated set, all criteria minimized (Deb 2001, sec.
+    8.7; pymoo's ``PseudoWeights``): ``w_i = (f_i,max - f_i) / (f_i,max - f_i,min)``, rows
+    scaled to sum 1. A design's pseudo-weight of a criterion says how much of the way from
+    the set's worst to its best value it went there, relative to the others: what preference
+    the design stands for. A row whose criteria are all at their worst gets equal weights."""
+    good = 1.0 - _normalized_front(points)
+    s = good.sum(axis=1, keepdims=True)
+    k = good.shape[1]
+    return np.where(s > 0, good / np.where(s > 0, s, 1.0), 1.0 / k)
