@@ -113,12 +113,16 @@ def knee_point(points: np.ndarray) -> int:
     not matter. The extreme point of criterion i is the point with the lowest value of i (ties:
     the lowest sum of the others). When the extreme points do not span a hyperplane (two
     criteria share an extreme point) the plane through the unit intercepts, ``sum f = 1``, is
-    used. One point, or a set where every criterion is constant: index 0.
+    used. A criterion constant over the set is left out; one point, or a set where every
+    criterion is constant: index 0.
     """
     f = _normalized_front(points)
+    f = f[:, f.max(axis=0) > 0]  # a criterion constant over the set decides nothing
     n, k = f.shape
-    if n == 1 or k == 1:
-        return int(np.argmin(f[:, 0])) if k == 1 else 0
+    if n == 1 or k == 0:
+        return 0
+    if k == 1:
+        return int(np.argmin(f[:, 0]))
     total = f.sum(axis=1)
     extremes = np.array([np.lexsort((total - f[:, i], f[:, i]))[0] for i in range(k)])
     normal = np.ones(k)

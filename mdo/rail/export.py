@@ -39,9 +39,10 @@ def _best_designs(study: RailStudy, results) -> dict[str, Evaluation]:
 
 def select_design(study: RailStudy, selector: str) -> tuple[str, Evaluation]:
     """The design ``selector`` names in a run folder: ``best`` (the folder's only run's best),
-    ``best:<run label>`` (e.g. ``best:w1-1-2``) or a design hash prefix (at least 6
-    characters, as report.md and the CSVs print them). :class:`RunFolderError` lists the
-    choices when it names none or several."""
+    ``best:<run label>`` (e.g. ``best:w1-1-2``), ``compromise`` (the knee of the EP-optimal
+    set, as report.md shows it) or a design hash prefix (at least 6 characters, as report.md
+    and the CSVs print them). :class:`RunFolderError` lists the choices when it names none or
+    several."""
     results = load_results(study.folder)
     if not results:
         raise RunFolderError(study.folder, "no finished run yet: nothing to export")
@@ -55,6 +56,18 @@ def select_design(study: RailStudy, selector: str) -> tuple[str, Evaluation]:
         )
     if selector in bests:
         return selector, bests[selector]
+    if selector == "compromise":
+        from railmdo.mdo.rail.report import compromise, everything
+
+        every = everything({label: r for label, (_, r) in results.items()})
+        pick = compromise(every.non_dominated(), every.criteria, every.senses)
+        if pick is None:
+            raise RunFolderError(
+                study.folder,
+                "--design compromise needs two criteria or more (a study of one discipline "
+                "has one best design: --design best)",
+            )
+        return "compromise", pick.evaluation
     if len(selector) >= 6 and all(c in "0123456789abcdef" for c in selector.lower()):
         found = {
             e.design_hash: e
@@ -75,7 +88,7 @@ def select_design(study: RailStudy, selector: str) -> tuple[str, Evaluation]:
             )
     raise RunFolderError(
         study.folder,
-        f"--design {selector!r}: no such design; give best, one of "
+        f"--design {selector!r}: no such design; give best, compromise, one of "
         + ", ".join(bests)
         + ", or a design hash prefix of at least 6 characters",
     )

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from railmdo.mdo.pareto import non_dominated_mask
+from railmdo.mdo.pareto import knee_point, non_dominated_mask, pseudo_weights
 
 
 def brute_force(points: np.ndarray) -> np.ndarray:
@@ -50,3 +50,44 @@ def test_bad_input():
     with pytest.raises(ValueError, match="finite"):
         non_dominated_mask(np.array([[0.0, np.nan]]))
     assert non_dominated_mask(np.zeros((0, 3))).shape == (0,)
+
+
+def test_knee_of_a_quarter_circle_is_its_middle_whatever_the_units():
+    # minimized front (1 - cos t, 1 - sin t): the extreme points span the line f1 + f2 = 1
+    # and the point farthest from it towards the ideal is t = 45 degrees
+    t = np.linspace(0.0, np.pi / 2, 91)
+    pts = np.column_stack([1 - np.cos(t), 1 - np.sin(t)])
+    assert knee_point(pts) == 45
+    assert knee_point(pts * [1000.0, 0.001]) == 45  # scaled to the set's range first
+    # a knee off the middle: a front bent near one end is picked there, not at the middle
+    x = np.linspace(0.0, 1.0, 101)
+    bent = np.column_stack([x, np.where(x < 0.2, 1 - 4.5 * x, 0.125 * (1 - x))])
+    assert knee_point(bent) == 20
+
+
+def test_knee_in_three_criteria_and_degenerate_sets():
+    # the octant of the unit sphere about (1, 1, 1), bulging towards the ideal point 0: with
+    # its three extreme points in the set the plane is f1 + f2 + f3 = 1, and the point
+    # farthest from it is the middle, f = 1 - 1/sqrt(3) in each criterion (unique)
+    rng = np.random.default_rng(3)
+    pts = 1.0 - np.sqrt(rng.dirichlet(np.ones(3), 2000))
+    middle = np.full(3, 1 - 1 / np.sqrt(3))
+    pts = np.vstack([pts, 1.0 - np.eye(3), middle])
+    assert non_dominated_mask(pts).all()
+    assert knee_point(pts) == len(pts) - 1
+    assert knee_point(np.array([[1.0, 2.0, 3.0]])) == 0
+    assert knee_point(np.array([[3.0], [1.0], [2.0]])) == 1  # one criterion: its best
+    # a criterion constant over the set is left out (it would put every extreme on one plane)
+    two = np.array([[0.0, 1.0], [0.1, 0.3], [0.6, 0.2], [1.0, 0.0]])
+    assert knee_point(np.column_stack([two, np.full(4, 5.0)])) == knee_point(two) == 1
+    # two criteria share an extreme point: the plane sum f = 1 is used, no singular solve
+    assert knee_point(np.array([[0.0, 0.0, 1.0], [1.0, 1.0, 0.0], [0.3, 0.3, 0.3]])) == 2
+
+
+def test_pseudo_weights_of_the_extremes_and_rows_sum_to_one():
+    pts = np.array([[0.0, 1.0], [1.0, 0.0], [0.25, 0.25]])
+    w = pseudo_weights(pts)
+    np.testing.assert_allclose(w.sum(axis=1), 1.0)
+    np.testing.assert_allclose(w[0], [1.0, 0.0])  # best in criterion 0, worst in 1
+    np.testing.assert_allclose(w[1], [0.0, 1.0])
+    np.testing.assert_allclose(w[2], [0.5, 0.5])
