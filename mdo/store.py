@@ -183,6 +183,8 @@ class EvaluationStore:
                     created REAL,
                     UNIQUE (model_hash, design_hash))"""
             )
+            for sql in _INDEXES:  # the report's and the dashboard's queries (store.py tests)
+                self._db.execute(sql)
             self._db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
             self._db.execute(
                 "INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (SCHEMA_VERSION,)
@@ -308,13 +310,24 @@ class EvaluationStore:
         with self._guard("reading evaluations"):
             return [_row(r) for r in self._db.execute(sql + " ORDER BY id", args)]
 
-    def count(self, model: str | None = None) -> int:
+    def records_after(self, last_id: int, model: str | None = None) -> tuple[list[Evaluation], int]:
+        """The evaluations stored after row ``last_id`` (of one model hash, if given), in
+        insertion order, and the last row id read: what a reader that refreshes asks for
+        (pass the returned id next time; 0 at first)."""
+        sql = f"SELECT id, {_COLUMNS} FROM evaluations WHERE id > ?"
+        args: list = [int(last_id)]
+        if model is not None:
+            sql += " AND model_hash = ?"
+            args.append(model)
+        with self._guard("reading evaluations"):
+            rows = self._db.execute(sql + " ORDER BY id", args).fetchall()
+        return [_row(r[1:]) for r in rows], (rows[-1][0] if rows else int(last_id))
+
+    def count(self, model: str | None = None, status: str | None = None) -> int:
+        """Rows stored (of one model hash, with one status: ``"ok"`` or ``"failed"``)."""
+        sql, args = _count_query(model, status)
         with self._guard("counting evaluations"):
-            if model is None:
-                return self._db.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0]
-            return self._db.execute(
-                "SELECT COUNT(*) FROM evaluations WHERE model_hash = ?", (model,)
-            ).fetchone()[0]
+            return self._db.execute(sql, args).fetchone()[0]
 
     def to_csv(self, path: str | Path, model: str | None = None) -> Path:
         """Write the evaluations as CSV: one column per design variable and output."""
@@ -386,6 +399,27 @@ _INSERT = """INSERT INTO evaluations (model_hash, design_hash, design, outputs, 
 _COLUMNS = "design_hash, design, outputs, status, error, wall_time, worker, calls, seed"
 
 
+#: Indexes beside the UNIQUE (model_hash, design_hash) one (look-ups by design): a model's
+#: rows in insertion order, and counts by status (of one model or of all), without a scan.
+_INDEXES = (
+    "CREATE INDEX IF NOT EXISTS evaluations_model_id ON evaluations (model_hash, id)",
+    "CREATE INDEX IF NOT EXISTS evaluations_status ON evaluations (status, model_hash)",
+)
+
+
+def _count_query(model: str | None, status: str | None) -> tuple[str, list]:
+    where, args = [], []
+    if model is not None:
+        where.append("model_hash = ?")
+        args.append(model)
+    if status is not None:
+        where.append("status = ?")
+        args.append(status)
+    return "SELECT COUNT(*) FROM evaluations" + (
+        " WHERE " + " AND ".join(where) if where else ""
+    ), args
+
+
 def _row(row) -> Evaluation:
     h, design, outputs, status, error, wall, worker, calls, seed = row
     return Evaluation(
@@ -401,6 +435,56 @@ def _row(row) -> Evaluation:
     )
 
 
+def _columns(
+    evaluations: Sequence[Evaluation],
+    derived: Callable[[Mapping[str, float]], Mapping[str, float]] | None,
+) -> tuple[list[str], dict[str, str]]:
+    """The export's columns, and each output's column name (``output:<name>`` for an output
+    named like a design entry)."""
+    dnames: dict[str, None] = {}
+    onames: dict[str, None] = {}
+    layouts: set[tuple] = set()  # the key layouts seen: a study's evaluations share a few
+    for e in evaluations:
+        layout = (tuple(e.design), tuple(e.outputs or ()))
+        if layout not in layouts:
+            layouts.add(layout)
+            dnames.update(dict.fromkeys(layout[0]))
+            onames.update(dict.fromkeys(layout[1]))
+    xnames: dict[str, None] = {}
+    if derived is not None:
+        seen: set[tuple] = set()
+        for e in evaluations:
+            keys = tuple(derived(e.design))
+            if keys not in seen:
+                seen.add(keys)
+                xnames.update(dict.fromkeys(keys))
+    column = {n: (f"output:{n}" if n in dnames else n) for n in onames}
+    meta = ["design_hash", "status", "error", "wall_time", "worker", "calls", "seed"]
+    return meta[:1] + list(dnames) + list(xnames) + list(column.values()) + meta[1:], column
+
+
+def iter_rows(
+    evaluations: Sequence[Evaluation],
+    derived: Callable[[Mapping[str, float]], Mapping[str, float]] | None,
+    column: Mapping[str, str],
+):
+    """One flat row (a dict) per evaluation, made as it is asked for (see :func:`flat_rows`)."""
+    for e in evaluations:
+        r = {"design_hash": e.design_hash, **e.design}
+        if derived is not None:
+            r.update(derived(e.design))
+        r.update({column[k]: v for k, v in (e.outputs or {}).items()})
+        r.update(
+            status=e.status,
+            error=e.error,
+            wall_time=e.wall_time,
+            worker=e.worker,
+            calls=e.calls,
+            seed=e.seed,
+        )
+        yield r
+
+
 def flat_rows(
     evaluations: Sequence[Evaluation],
     derived: Callable[[Mapping[str, float]], Mapping[str, float]] | None = None,
@@ -413,33 +497,8 @@ def flat_rows(
     An output named like a design entry (an IDF coupling: the promoted value and the value a
     discipline computed) gets the column ``output:<name>``, so neither overwrites the other.
     """
-    dnames: dict[str, None] = {}
-    onames: dict[str, None] = {}
-    for e in evaluations:
-        dnames.update(dict.fromkeys(e.design))
-        onames.update(dict.fromkeys(e.outputs or {}))
-
-    def column(name: str) -> str:
-        return f"output:{name}" if name in dnames else name
-
-    extra = [dict(derived(e.design)) if derived else {} for e in evaluations]
-    xnames = dict.fromkeys(k for x in extra for k in x)
-    meta = ["design_hash", "status", "error", "wall_time", "worker", "calls", "seed"]
-    cols = meta[:1] + list(dnames) + list(xnames) + [column(n) for n in onames] + meta[1:]
-    rows = []
-    for e, x in zip(evaluations, extra, strict=True):
-        r = {"design_hash": e.design_hash, **e.design, **x}
-        r.update({column(k): v for k, v in (e.outputs or {}).items()})
-        r.update(
-            status=e.status,
-            error=e.error,
-            wall_time=e.wall_time,
-            worker=e.worker,
-            calls=e.calls,
-            seed=e.seed,
-        )
-        rows.append(r)
-    return cols, rows
+    cols, column = _columns(evaluations, derived)
+    return cols, list(iter_rows(evaluations, derived, column))
 
 
 def write_csv(
@@ -447,14 +506,15 @@ def write_csv(
     path: str | Path,
     derived: Callable[[Mapping[str, float]], Mapping[str, float]] | None = None,
 ) -> Path:
-    """Write evaluations to a CSV file; missing values are empty cells; ``derived``: see
-    :func:`flat_rows`."""
-    cols, rows = flat_rows(evaluations, derived)
+    """Write evaluations to a CSV file, streamed (one row in memory at a time); missing values
+    are empty cells; ``derived``: see :func:`flat_rows`."""
+    cols, column = _columns(evaluations, derived)
     path = Path(path)
     with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols, restval="")
         w.writeheader()
-        w.writerows(rows)
+        for row in iter_rows(evaluations, derived, column):
+            w.writerow(row)
     return path
 
 

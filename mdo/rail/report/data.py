@@ -220,3 +220,33 @@ def folder_compromise(study: RailStudy) -> Compromise | None:
         return None
     every = everything(runs.results)
     return compromise(every.non_dominated(), every.criteria, every.senses)
+
+
+# -- derived columns -----------------------------------------------------------------------
+def affine_columns(fn, names: Sequence[str], samples: Sequence[Mapping[str, float]] = ()):
+    """A fast equivalent of ``fn`` (design mapping -> derived values) when ``fn`` is affine
+    in the design, as the principal moments of second moments of mass are (``Ixx = S_y +
+    S_z``): the map's coefficients are read from ``fn`` at the zero design and the unit
+    designs, and checked for exact equality against ``fn`` itself on ``samples``; when they
+    do not reproduce it (not affine), ``fn`` is returned unchanged. A report calls it for
+    every design it exports, and ``fn`` validates every value on each call."""
+    zero = dict.fromkeys(names, 0.0)
+    base = dict(fn(zero))
+    if not base:
+        return fn
+    terms: dict[str, list[tuple[str, float]]] = {k: [] for k in base}
+    for n in names:
+        for k, v in fn({**zero, n: 1.0}).items():
+            if v - base[k] != 0.0:
+                terms[k].append((n, v - base[k]))
+
+    def fast(design: Mapping[str, float]) -> dict[str, float]:
+        out = {}
+        for k, b in base.items():
+            total = b
+            for n, coef in terms[k]:
+                total += coef * design[n]
+            out[k] = total
+        return out
+
+    return fast if all(fast(s) == dict(fn(s)) for s in samples) else fn

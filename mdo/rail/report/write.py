@@ -15,6 +15,7 @@ from railmdo.mdo.rail.report.data import (
     AT_BOUND,
     Compromise,
     Runs,
+    affine_columns,
     at_bound,
     best_evaluations,
     compromise,
@@ -117,7 +118,11 @@ def write_report(
         lines += _other_weights(study, runs, every, extra_weights, crits)
 
     # exports: streamed row by row
-    moments = study.design_space.principal_moments
+    space = study.design_space
+    step = max(1, len(evals) // 5)
+    moments = affine_columns(
+        space.principal_moments, space.names, [e.design for e in evals[::step]]
+    )
     write_csv(evals, folder / "evaluations.csv", derived=moments)
     write_csv(front, folder / "ep_optimal.csv", derived=moments)
     with (folder / "history.csv").open("w", newline="") as fh:

@@ -62,3 +62,63 @@ def test_an_output_named_like_a_design_entry_keeps_both_columns(tmp_path):
     e = Evaluation(design={"x": 1.0, "y1": 2.0}, outputs={"y1": 2.5, "f": 3.0}, design_hash="h")
     rows = list(csv.DictReader(write_csv([e], tmp_path / "e.csv").open()))
     assert rows[0]["y1"] == "2.0" and rows[0]["output:y1"] == "2.5" and rows[0]["f"] == "3.0"
+
+
+def _plans(store, call):
+    """The query plans of the statements ``call`` makes on ``store``."""
+    statements = []
+    store._db.set_trace_callback(statements.append)
+    try:
+        call()
+    finally:
+        store._db.set_trace_callback(None)
+    selects = [s for s in statements if s.lstrip().upper().startswith("SELECT")]
+    assert selects, statements
+    return {s: [r[3] for r in store._db.execute("EXPLAIN QUERY PLAN " + s)] for s in selects}
+
+
+def test_the_readers_queries_use_indexes(tmp_path):
+    store = EvaluationStore(tmp_path / "s.db")
+    rows = [
+        Evaluation(
+            {"x": float(i)},
+            {"f": float(i)} if i % 7 else None,
+            "ok" if i % 7 else "failed",
+            design_hash=design_hash({"x": float(i)}),
+        )
+        for i in range(300)
+    ]
+    store.put_many("m1", rows[:200])
+    store.put_many("m2", rows[200:])
+    calls = {
+        "a model's rows in order": lambda: store.records("m1"),
+        "rows after an id": lambda: store.records_after(150, "m1"),
+        "rows after an id, any model": lambda: store.records_after(150),
+        "look-up by design": lambda: store.get_many("m1", [r.design_hash for r in rows[:5]]),
+        "count of a model": lambda: store.count("m1"),
+        "count by status": lambda: store.count(status="ok"),
+        "count of a model by status": lambda: store.count("m1", "failed"),
+    }
+    for what, call in calls.items():
+        for plan in _plans(store, call).values():
+            # every step a search through an index or the primary key: no full scan, no
+            # sort of the rows in a temporary tree
+            assert all(st.startswith("SEARCH") and "USING" in st for st in plan), (what, plan)
+    # and they answer what they say
+    assert [e.design["x"] for e in store.records("m1")] == [float(i) for i in range(200)]
+    after, last = store.records_after(150, "m1")
+    assert [e.design["x"] for e in after] == [float(i) for i in range(150, 200)]
+    assert store.records_after(last, "m1") == ([], last)
+    assert store.count("m1", "failed") == sum(1 for r in rows[:200] if not r.ok)
+    assert store.count(status="ok") == sum(1 for r in rows if r.ok)
+    store.close()
+    # a store made before the indexes existed gets them when it is opened
+    db = sqlite3.connect(tmp_path / "s.db")
+    db.execute("DROP INDEX evaluations_model_id")
+    db.commit()
+    db.close()
+    with EvaluationStore(tmp_path / "s.db") as again:
+        names = {
+            r[0] for r in again._db.execute("SELECT name FROM sqlite_master WHERE type = 'index'")
+        }
+        assert {"evaluations_model_id", "evaluations_status"} <= names
