@@ -57,10 +57,9 @@ def select_design(study: RailStudy, selector: str) -> tuple[str, Evaluation]:
     if selector in bests:
         return selector, bests[selector]
     if selector == "compromise":
-        from railmdo.mdo.rail.report import compromise, everything
+        from railmdo.mdo.rail.report import folder_compromise
 
-        every = everything({label: r for label, (_, r) in results.items()})
-        pick = compromise(every.non_dominated(), every.criteria, every.senses)
+        pick = folder_compromise(study)
         if pick is None:
             raise RunFolderError(
                 study.folder,
