@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -127,11 +128,36 @@ class StudyResult:
         for c in crits:
             if c not in self.criteria:
                 raise ValueError(f"criteria: unknown criterion {c!r} (known: {self.criteria})")
-        pool = [e for e in self.evaluations if (self.feasible(e) if feasible_only else e.ok)]
+        pool, pts = self._criteria_table(crits, feasible_only)
         if not pool:
             return []
-        mask = non_dominated_mask(self._oriented(pool, crits))
+        mask = non_dominated_mask(pts)
         return [e for e, keep in zip(pool, mask, strict=True) if keep]
+
+    def _criteria_table(
+        self, crits: Sequence[str], feasible_only: bool = True
+    ) -> tuple[list[Evaluation], np.ndarray]:
+        """The successful (or feasible) evaluations and their criteria (n, k), maximized ones
+        negated: one pass over the outputs, the constraints checked in numpy (what
+        :meth:`feasible` checks, for 125,000 designs in a fraction of a second)."""
+        ok = [e for e in self.evaluations if e.ok]
+        cons = list(self.constraints) if feasible_only else []
+        eqs = list(self.equalities) if feasible_only else []
+        cols = [*crits, *cons, *eqs]
+        if not ok:
+            return [], np.empty((0, len(crits)))
+        get = operator.itemgetter(*cols)
+        rows = [get(e.outputs) for e in ok]
+        table = np.array(rows, float).reshape(len(ok), len(cols))
+        k, c = len(crits), len(cons)
+        keep = np.ones(len(ok), bool)
+        if c:
+            keep &= np.all(table[:, k : k + c] <= self.feasibility_tol, axis=1)
+        if eqs:
+            keep &= np.all(np.abs(table[:, k + c :]) <= self.feasibility_tol, axis=1)
+        sign = np.array([-1.0 if self.senses.get(x, "min") == "max" else 1.0 for x in crits])
+        pool = [e for e, f in zip(ok, keep.tolist(), strict=True) if f]
+        return pool, table[keep, :k] * sign
 
     def hypervolume(
         self, criteria: Sequence[str] | None = None, reference: Sequence[float] | None = None

@@ -91,3 +91,55 @@ def test_pseudo_weights_of_the_extremes_and_rows_sum_to_one():
     np.testing.assert_allclose(w[0], [1.0, 0.0])  # best in criterion 0, worst in 1
     np.testing.assert_allclose(w[1], [0.0, 1.0])
     np.testing.assert_allclose(w[2], [0.5, 0.5])
+
+
+def test_study_result_front_is_the_brute_force_front_of_its_feasible_designs():
+    from railmdo.mdo.results import StudyResult
+    from railmdo.mdo.scalarization import Penalty, WeightedSum
+    from railmdo.mdo.store import Evaluation
+
+    rng = np.random.default_rng(9)
+    evals = []
+    for i in range(1500):
+        out = {"a": float(rng.integers(0, 8)), "b": rng.random(), "v": float(rng.integers(0, 5))}
+        out["g"] = rng.normal()  # feasible when <= 1e-6
+        out["h"] = 0.0 if i % 11 else 0.5  # an equality broken at every 11th design
+        ok = i % 13 != 0
+        evals.append(
+            Evaluation(
+                {"x": float(i)}, out if ok else None, "ok" if ok else "failed", design_hash=f"d{i}"
+            )
+        )
+    senses = {"a": "min", "b": "min", "v": "max"}
+    r = StudyResult(
+        names=["x"],
+        design_variables=["x"],
+        criteria=["a", "b", "v"],
+        constraints=["g"],
+        equalities=["h"],
+        senses=senses,
+        utility=WeightedSum({"a": 1.0}, senses={"a": "min"}),
+        penalty=Penalty(),
+        best=evals[1],
+        best_utility=0.0,
+        history=[],
+        evaluations=evals,
+        discipline_calls=0,
+        computed=0,
+        formulation="x",
+        optimizer="ga",
+        seed=0,
+    )
+    pool = [e for e in evals if r.feasible(e)]
+    pts = np.array([[e.outputs["a"], e.outputs["b"], -e.outputs["v"]] for e in pool])
+    expected = [e for e, keep in zip(pool, brute_force(pts), strict=True) if keep]
+    assert r.non_dominated() == expected
+    everyone = [e for e in evals if e.ok]  # feasible_only=False: every successful design
+    pts = np.array([[e.outputs["a"], e.outputs["b"], -e.outputs["v"]] for e in everyone])
+    assert r.non_dominated(feasible_only=False) == [
+        e for e, keep in zip(everyone, brute_force(pts), strict=True) if keep
+    ]
+    two = np.array([[e.outputs["a"], -e.outputs["v"]] for e in pool])
+    assert r.non_dominated(["a", "v"]) == [
+        e for e, keep in zip(pool, brute_force(two), strict=True) if keep
+    ]
