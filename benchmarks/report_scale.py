@@ -13,7 +13,9 @@ utility falls as in a GA. Then it measures, on one core:
 - ``report``: ``railmdo report RUN_DIR`` in a fresh process, wall time and its peak memory
   (the process's maximum resident set).
 
-Targets: EP set <= 1 s, report <= 60 s and <= 2 GiB, store >= 100,000 rows/s.
+Targets: EP set <= 1 s, report <= 60 s and <= 2 GiB, store >= 100,000 rows/s. Times are CPU
+seconds of one process (on a machine shared with other work, wall time counts the waits for a
+core too), wall time beside them with the load average.
 Run: ``python benchmarks/report_scale.py [n_designs] [folder]`` (default 125,000, a temporary
 folder); ``--keep`` keeps the folder (its report.md and plots/ are the figures).
 """
@@ -150,6 +152,22 @@ def _result(study, evals, utility, history, optimizer, nominal) -> StudyResult:
     )
 
 
+class timed:
+    """CPU time of this process (what one core gives, whatever else the machine runs) and
+    wall time of a block."""
+
+    def __enter__(self):
+        self._cpu, self._wall = time.process_time(), time.perf_counter()
+        return self
+
+    def __exit__(self, *exc):
+        self.cpu = time.process_time() - self._cpu
+        self.wall = time.perf_counter() - self._wall
+
+    def __str__(self) -> str:
+        return f"{self.cpu:.2f} s CPU, {self.wall:.2f} s wall"
+
+
 def main(n: int = 125_000, folder: Path | None = None, keep: bool = False) -> None:
     from railmdo.mdo.rail.report import Runs, everything
 
@@ -160,24 +178,25 @@ def main(n: int = 125_000, folder: Path | None = None, keep: bool = False) -> No
     print(f"built {folder}: {time.perf_counter() - t:.1f} s")
 
     study = RailStudy.from_folder(folder, progress=None)
-    t = time.perf_counter()
-    runs = Runs.load(study)
-    print(f"results read: {time.perf_counter() - t:.2f} s")
+    with timed() as t:
+        runs = Runs.load(study)
+    print(f"results read: {t}")
     every = everything(runs.results)
-    t = time.perf_counter()
-    front = every.non_dominated()
-    ep = time.perf_counter() - t
+    with timed() as t:
+        front = every.non_dominated()
     print(f"designs: {len(every.evaluations)}, EP-optimal: {len(front)}")
-    print(f"ep set: {ep:.2f} s")
+    print(f"ep set: {t.cpu:.2f} s ({t})")
 
-    with EvaluationStore(folder / STORE) as store:
-        t = time.perf_counter()
+    with EvaluationStore(folder / STORE) as store, timed() as t:
         rows = store.records()
-        dt = time.perf_counter() - t
-    print(f"store read: {len(rows)} rows in {dt:.2f} s, {len(rows) / dt:,.0f} rows/s")
+    n_rows = len(rows)
+    print(
+        f"store read: {n_rows} rows, {n_rows / t.cpu:,.0f} rows/s of CPU time "
+        f"({n_rows / t.wall:,.0f} rows/s of wall time; {t})"
+    )
     del rows, runs, every, front
 
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     out = subprocess.run(
         [sys.executable, "-m", "railmdo.mdo.rail.cli", "report", str(folder)],
@@ -186,11 +205,12 @@ def main(n: int = 125_000, folder: Path | None = None, keep: bool = False) -> No
         env={**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"},
     )
     wall = time.perf_counter() - t
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # KiB on Linux
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
     if out.returncode != 0:
         raise SystemExit(f"railmdo report failed:\n{out.stderr}")
-    print(f"report: {wall:.1f} s")
-    print(f"peak memory: {max(peak, before) / 1024:.0f} MiB")
+    print(f"report: {cpu:.1f} s of CPU time ({wall:.1f} s wall, load {os.getloadavg()[0]:.1f})")
+    print(f"peak memory: {after.ru_maxrss / 1024:.0f} MiB")  # KiB on Linux
     if tmp and not keep:
         shutil.rmtree(folder.parent)
     else:

@@ -103,10 +103,43 @@ class StudyResult:
         Nothing is re-run. Returns ``(utility, evaluation)`` of the feasible evaluations,
         best first. An unnormalized utility is normalized at this study's nominal values.
         """
+        values = self.utility_values(utility)
+        order = np.argsort(values, kind="stable")  # ties in first-asked order
+        return [(float(values[i]), self.evaluations[i]) for i in order if np.isfinite(values[i])]
+
+    def utility_values(self, utility: Utility | None = None) -> np.ndarray:
+        """The utility (default: the study's own) of every evaluation, in the order of
+        :attr:`evaluations`; inf where the design failed or is infeasible. An unnormalized
+        utility is normalized at this study's nominal values. A weighted sum is computed in
+        numpy with the same operations in the same order as its ``__call__`` (equal to the
+        last bit); any other utility is called per design."""
+        utility = self.utility if utility is None else utility
         u = utility.with_nominal(self.nominal) if utility.normalize else utility
-        scored = [(u(e.outputs), e) for e in self.evaluations if self.feasible(e)]
-        scored.sort(key=lambda t: t[0])
-        return scored
+        crits = list(u.criteria)
+        out = np.full(len(self.evaluations), np.inf)
+        pool, _ = self._criteria_table(crits)
+        if not pool:
+            return out
+        where = {id(e): i for i, e in enumerate(self.evaluations)}
+        index = np.array([where[id(e)] for e in pool])
+        if isinstance(u, WeightedSum):
+            get = operator.itemgetter(*crits)
+            raw = np.array([get(e.outputs) for e in pool], float).reshape(len(pool), len(crits))
+            total = np.zeros(len(pool))
+            with np.errstate(divide="ignore"):
+                for j, k in enumerate(crits):
+                    sense = u.senses.get(k, "min")
+                    f = raw[:, j]
+                    if u.normalize:
+                        nom = u.nominal[k]
+                        s = np.where(f != 0, nom / f, np.inf) if sense == "max" else f / nom
+                    else:
+                        s = f if sense == "min" else -f
+                    total = total + u.weights[k] * s
+            out[index] = total
+        else:
+            out[index] = [u(e.outputs) for e in pool]
+        return out
 
     def _oriented(self, evals: Sequence[Evaluation], criteria: Sequence[str]) -> np.ndarray:
         return np.array(

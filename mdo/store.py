@@ -31,6 +31,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
+import math
 import os
 import random
 import sqlite3
@@ -438,9 +439,9 @@ def _row(row) -> Evaluation:
 def _columns(
     evaluations: Sequence[Evaluation],
     derived: Callable[[Mapping[str, float]], Mapping[str, float]] | None,
-) -> tuple[list[str], dict[str, str]]:
-    """The export's columns, and each output's column name (``output:<name>`` for an output
-    named like a design entry)."""
+) -> tuple[list[str], list[str], list[str], list[str]]:
+    """The export's columns, and the design, derived and output names they hold (an output
+    named like a design entry gets the column ``output:<name>``)."""
     dnames: dict[str, None] = {}
     onames: dict[str, None] = {}
     layouts: set[tuple] = set()  # the key layouts seen: a study's evaluations share a few
@@ -458,37 +459,43 @@ def _columns(
             if keys not in seen:
                 seen.add(keys)
                 xnames.update(dict.fromkeys(keys))
-    column = {n: (f"output:{n}" if n in dnames else n) for n in onames}
+    ocols = [f"output:{n}" if n in dnames else n for n in onames]
     meta = ["design_hash", "status", "error", "wall_time", "worker", "calls", "seed"]
-    return meta[:1] + list(dnames) + list(xnames) + list(column.values()) + meta[1:], column
+    cols = meta[:1] + list(dnames) + list(xnames) + ocols + meta[1:]
+    return cols, list(dnames), list(xnames), list(onames)
 
 
 def iter_rows(
     evaluations: Sequence[Evaluation],
     derived: Callable[[Mapping[str, float]], Mapping[str, float]] | None,
-    column: Mapping[str, str],
+    names: tuple[list[str], list[str], list[str]],
+    missing: object = "",
 ):
-    """One flat row (a dict) per evaluation, made as it is asked for (see :func:`flat_rows`)."""
+    """One flat row (a list in the columns' order, ``missing`` where a value is missing) per
+    evaluation, made as it is asked for; ``names``: the design, derived and output names of
+    :func:`_columns`."""
+    dnames, xnames, onames = names
     for e in evaluations:
-        r = {"design_hash": e.design_hash, **e.design}
-        if derived is not None:
-            r.update(derived(e.design))
-        r.update({column[k]: v for k, v in (e.outputs or {}).items()})
-        r.update(
-            status=e.status,
-            error=e.error,
-            wall_time=e.wall_time,
-            worker=e.worker,
-            calls=e.calls,
-            seed=e.seed,
-        )
-        yield r
+        d, o = e.design, e.outputs or {}
+        x = derived(d) if derived is not None else {}
+        yield [
+            e.design_hash,
+            *[d.get(n, missing) for n in dnames],
+            *[x.get(n, missing) for n in xnames],
+            *[o.get(n, missing) for n in onames],
+            e.status,
+            e.error,
+            e.wall_time,
+            e.worker,
+            e.calls,
+            missing if e.seed is None else e.seed,
+        ]
 
 
 def flat_rows(
     evaluations: Sequence[Evaluation],
     derived: Callable[[Mapping[str, float]], Mapping[str, float]] | None = None,
-) -> tuple[list[str], list[dict]]:
+) -> tuple[list[str], list[list]]:
     """Flatten evaluations into (columns, rows) for tabular export.
 
     ``derived`` maps a design to further columns shown after the design variables (e.g. the
@@ -496,9 +503,10 @@ def flat_rows(
 
     An output named like a design entry (an IDF coupling: the promoted value and the value a
     discipline computed) gets the column ``output:<name>``, so neither overwrites the other.
+    A missing value (a failed design's outputs) is NaN.
     """
-    cols, column = _columns(evaluations, derived)
-    return cols, list(iter_rows(evaluations, derived, column))
+    cols, *names = _columns(evaluations, derived)
+    return cols, list(iter_rows(evaluations, derived, names, math.nan))
 
 
 def write_csv(
@@ -508,13 +516,12 @@ def write_csv(
 ) -> Path:
     """Write evaluations to a CSV file, streamed (one row in memory at a time); missing values
     are empty cells; ``derived``: see :func:`flat_rows`."""
-    cols, column = _columns(evaluations, derived)
+    cols, *names = _columns(evaluations, derived)
     path = Path(path)
     with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols, restval="")
-        w.writeheader()
-        for row in iter_rows(evaluations, derived, column):
-            w.writerow(row)
+        w = csv.writer(fh)
+        w.writerow(cols)
+        w.writerows(iter_rows(evaluations, derived, names))
     return path
 
 

@@ -29,10 +29,7 @@ def running_best(result: StudyResult) -> np.ndarray:
     """The best utility of the feasible designs so far, after each design the run asked for
     (in first-asked order; inf before the first feasible one). Its last value is the run's
     best utility when its best design is feasible."""
-    u = result.utility.with_nominal(result.nominal) if result.utility.normalize else result.utility
-    values = np.array(
-        [u(e.outputs) if result.feasible(e) else np.inf for e in result.evaluations], float
-    )
+    values = result.utility_values()
     return np.minimum.accumulate(values) if len(values) else values
 
 

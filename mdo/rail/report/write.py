@@ -400,15 +400,15 @@ def rank_in_runs(e: Evaluation, runs: Runs) -> tuple[str, int, int] | None:
     feasible designs of the run); None if no run holds it feasible."""
     found = None
     for label, r in runs.results.items():
-        held = next((x for x in r.evaluations if x.design_hash == e.design_hash), None)
-        if held is None or not r.feasible(held):
+        i = next((i for i, x in enumerate(r.evaluations) if x.design_hash == e.design_hash), None)
+        if i is None:
             continue
-        u = r.utility.with_nominal(r.nominal) if r.utility.normalize else r.utility
-        mine = u(held.outputs)
-        scores = [u(x.outputs) for x in r.evaluations if r.feasible(x)]
-        rank = 1 + sum(s < mine for s in scores)
+        scores = r.utility_values()
+        if not np.isfinite(scores[i]):
+            continue  # failed or infeasible there
+        rank = 1 + int(np.sum(scores < scores[i]))
         if found is None or rank < found[1]:
-            found = (label, rank, len(scores))
+            found = (label, rank, int(np.isfinite(scores).sum()))
     return found
 
 

@@ -54,3 +54,29 @@ def test_damaged_data_is_a_result_format_error(result, damage, words):
         StudyResult.from_dict(data)
     with pytest.raises(ResultFormatError, match="mapping"):
         StudyResult.from_dict([1, 2])
+
+
+def test_utility_values_equal_the_utility_called_per_design_to_the_last_bit(result):
+    from dataclasses import replace
+
+    import numpy as np
+    from railmdo.mdo.scalarization import WeightedSum
+
+    (k,) = result.criteria
+    # one design failed and one infeasible (Sellar's g1 > 0), beside the study's own
+    e0, e1, *rest = result.evaluations
+    bad = replace(e0, outputs=None, status="failed", error="x")
+    over = replace(e1, outputs={**e1.outputs, result.constraints[0]: 1.0})
+    result = replace(result, evaluations=[bad, over, *rest])
+    utilities = (
+        result.utility,
+        WeightedSum({k: 0.7}, senses={k: "max"}),  # normalized as nominal / value
+        WeightedSum({k: 1.3}, senses={k: "max"}, normalize=False),
+        Distance({k: 1.0}, p=3.0, nominal={k: 2.0}),  # not a weighted sum: called per design
+    )
+    for u in utilities:
+        values = result.utility_values(u)
+        uu = u.with_nominal(result.nominal) if u.normalize else u
+        expected = [uu(e.outputs) if result.feasible(e) else np.inf for e in result.evaluations]
+        assert values.tolist() == expected
+        assert values[0] == values[1] == np.inf and np.isfinite(values[2:]).all()
