@@ -157,7 +157,13 @@ def plot_convergence(groups: Mapping[tuple, list[Curve]], folder: Path) -> Path 
                 )
                 ax.plot([c.ga_designs], [c.ga_best], "|", c=f"C{i}", ms=12)
         ax.set_title(f"{group_name(key)}: runs {', '.join(c.label for c in group)}", fontsize=9)
-        ax.set_xlabel("designs evaluated by the run (GA, then SQP)")
+        longest = max(len(c.best) for c in group)
+        if longest > 2000:  # a long run: its first generations would be squeezed to a line
+            ax.set_xscale("log")
+        ax.set_xlabel(
+            "designs evaluated by the run (GA, then SQP)"
+            + (", log scale" if longest > 2000 else "")
+        )
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
     axes[0].set_ylabel("best utility (eq. 17, dimensionless)")
