@@ -14,7 +14,14 @@ Schema (table ``evaluations``)::
     calls INTEGER                discipline evaluations it needed
     seed INTEGER                 study seed of the run that evaluated it
     created REAL                 unix time
+    layout INTEGER, design_f64 BLOB             design values as float64 bytes, names in
+    outputs_layout INTEGER, outputs_f64 BLOB    table ``layouts`` (id, names JSON); NULL when
+                                                a value is not a float (JSON is the record)
     UNIQUE (model_hash, design_hash)
+
+Indexes: (model_hash, id) for a model's rows in order and reads after a row id, (status,
+model_hash) for counts by status; the UNIQUE one for look-ups by design. A store of an earlier
+railmdo gains the columns and indexes when opened; its rows are read from their JSON.
 
 The store runs in WAL mode with ``synchronous = FULL`` (every commit is durable); only the
 driver process writes, in ``BEGIN IMMEDIATE`` transactions with a busy timeout. Closing a store
@@ -102,6 +109,8 @@ class EvaluationStore:
             )
         self.path = str(path)
         self.timeout = float(timeout)
+        self._layouts: dict[tuple[str, ...], int] = {}  # design names -> layout id
+        self._structs: dict[int, tuple[tuple[str, ...], struct.Struct]] = {}  # and back
         memory = self.path == ":memory:"
         if not memory:
             _check_path(Path(self.path))
@@ -184,6 +193,13 @@ class EvaluationStore:
                     created REAL,
                     UNIQUE (model_hash, design_hash))"""
             )
+            columns = {r[1] for r in self._db.execute("PRAGMA table_info(evaluations)")}
+            for name, kind in _BINARY_COLUMNS:
+                if name not in columns:  # a store of an earlier railmdo: its rows keep JSON
+                    self._db.execute(f"ALTER TABLE evaluations ADD COLUMN {name} {kind}")
+            self._db.execute(
+                "CREATE TABLE IF NOT EXISTS layouts (id INTEGER PRIMARY KEY, names TEXT UNIQUE)"
+            )
             for sql in _INDEXES:  # the report's and the dashboard's queries (store.py tests)
                 self._db.execute(sql)
             self._db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
@@ -255,34 +271,90 @@ class EvaluationStore:
 
     def put_many(self, model: str, evaluations: Iterable[Evaluation]) -> int:
         """Insert evaluations in one ``BEGIN IMMEDIATE`` transaction; returns rows added."""
-        rows = [
-            (
-                model,
-                e.design_hash or design_hash(e.design),
-                json.dumps(e.design),
-                None if e.outputs is None else json.dumps(e.outputs),
-                e.status,
-                e.error,
-                e.wall_time,
-                e.worker,
-                e.calls,
-                e.seed,
-                time.time(),
-            )
-            for e in evaluations
-        ]
-        if not rows:
+        evaluations = list(evaluations)
+        if not evaluations:
             return 0
-        before = self._db.total_changes
         with self._guard("writing evaluations"):
             self._db.execute("BEGIN IMMEDIATE")
             try:
+                rows = [
+                    (
+                        model,
+                        e.design_hash or design_hash(e.design),
+                        json.dumps(e.design),
+                        None if e.outputs is None else json.dumps(e.outputs),
+                        e.status,
+                        e.error,
+                        e.wall_time,
+                        e.worker,
+                        e.calls,
+                        e.seed,
+                        time.time(),
+                        *self._binary(e.design),
+                        *(self._binary(e.outputs) if e.outputs is not None else (None, None)),
+                    )
+                    for e in evaluations
+                ]
+                before = self._db.total_changes  # the layouts added are not rows
                 self._db.executemany(_INSERT, rows)
                 self._db.execute("COMMIT")
             except BaseException:
                 self._rollback()
                 raise
         return self._db.total_changes - before
+
+    def _binary(self, values: Mapping[str, float]) -> tuple[int | None, bytes | None]:
+        """A design's (or outputs') values as float64 bytes and the id of its names' layout
+        (inside a write transaction): what reading decodes without parsing text. A mapping
+        with a value that is not a float (an int, say) keeps its JSON form only, read back as
+        written."""
+        if not all(type(v) is float for v in values.values()):
+            return None, None
+        names = tuple(values)
+        layout = self._layouts.get(names)
+        if layout is None:
+            text = json.dumps(names)
+            self._db.execute("INSERT OR IGNORE INTO layouts (names) VALUES (?)", (text,))
+            layout = self._db.execute("SELECT id FROM layouts WHERE names = ?", (text,)).fetchone()[
+                0
+            ]
+            self._layouts[names] = layout
+        return layout, struct.pack(f"<{len(names)}d", *values.values())
+
+    def _layout(self, layout: int) -> tuple[tuple[str, ...], struct.Struct]:
+        """The design names of a layout id and the struct of their float64 values."""
+        known = self._structs.get(layout)
+        if known is None:
+            (text,) = self._db.execute(
+                "SELECT names FROM layouts WHERE id = ?", (layout,)
+            ).fetchone()
+            names = tuple(json.loads(text))
+            known = self._structs[layout] = (names, struct.Struct(f"<{len(names)}d"))
+        return known
+
+    def _row(self, row) -> Evaluation:
+        h, design, outputs, status, error, wall, worker, calls, seed, dl, dv, ol, ov = row
+        if dv is not None:
+            names, st = self._layout(dl)
+            decoded = dict(zip(names, st.unpack(dv), strict=True))
+        else:
+            decoded = json.loads(design)
+        if ov is not None:
+            names, st = self._layout(ol)
+            out = dict(zip(names, st.unpack(ov), strict=True))
+        else:
+            out = None if outputs is None else json.loads(outputs)
+        return Evaluation(
+            design=decoded,
+            outputs=out,
+            status=status,
+            error=error,
+            wall_time=wall or 0.0,
+            worker=worker or "",
+            calls=calls or 0,
+            seed=seed,
+            design_hash=h,
+        )
 
     def get_many(self, model: str, hashes: Sequence[str]) -> dict[str, Evaluation]:
         """Stored evaluations of ``model`` among ``hashes`` (hash -> Evaluation)."""
@@ -297,7 +369,7 @@ class EvaluationStore:
                     f"AND design_hash IN ({marks})",
                     [model, *part],
                 ):
-                    e = _row(row)
+                    e = self._row(row)
                     found[e.design_hash] = e
         return found
 
@@ -309,7 +381,7 @@ class EvaluationStore:
             sql += " WHERE model_hash = ?"
             args.append(model)
         with self._guard("reading evaluations"):
-            return [_row(r) for r in self._db.execute(sql + " ORDER BY id", args)]
+            return [self._row(r) for r in self._db.execute(sql + " ORDER BY id", args)]
 
     def records_after(self, last_id: int, model: str | None = None) -> tuple[list[Evaluation], int]:
         """The evaluations stored after row ``last_id`` (of one model hash, if given), in
@@ -322,7 +394,7 @@ class EvaluationStore:
             args.append(model)
         with self._guard("reading evaluations"):
             rows = self._db.execute(sql + " ORDER BY id", args).fetchall()
-        return [_row(r[1:]) for r in rows], (rows[-1][0] if rows else int(last_id))
+            return [self._row(r[1:]) for r in rows], (rows[-1][0] if rows else int(last_id))
 
     def count(self, model: str | None = None, status: str | None = None) -> int:
         """Rows stored (of one model hash, with one status: ``"ok"`` or ``"failed"``)."""
@@ -390,14 +462,30 @@ def _check_path(path: Path) -> None:
 
 # a row is never overwritten, except a failure that was only a timeout (see runner.py)
 _INSERT = """INSERT INTO evaluations (model_hash, design_hash, design, outputs, status, error,
-    wall_time, worker, calls, seed, created) VALUES (?,?,?,?,?,?,?,?,?,?,?)
+    wall_time, worker, calls, seed, created, layout, design_f64, outputs_layout, outputs_f64)
+    VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)
     ON CONFLICT (model_hash, design_hash) DO UPDATE SET design = excluded.design,
+        layout = excluded.layout, design_f64 = excluded.design_f64,
+        outputs_layout = excluded.outputs_layout, outputs_f64 = excluded.outputs_f64,
         outputs = excluded.outputs, status = excluded.status, error = excluded.error,
         wall_time = excluded.wall_time, worker = excluded.worker, calls = excluded.calls,
         seed = excluded.seed, created = excluded.created
     WHERE evaluations.status = 'failed' AND evaluations.error LIKE '%timeout after %'"""
 
-_COLUMNS = "design_hash, design, outputs, status, error, wall_time, worker, calls, seed"
+_COLUMNS = (
+    "design_hash, design, outputs, status, error, wall_time, worker, calls, seed, layout, "
+    "design_f64, outputs_layout, outputs_f64"
+)
+#: Design and outputs also as float64 bytes with the id of their names' layout (table
+#: ``layouts``): read without parsing text (issue 27: 125,000 rows in about a second). The
+#: JSON columns stay the record; a row without bytes (an earlier railmdo's, or a value
+#: that is not a float) is read from them.
+_BINARY_COLUMNS = (
+    ("layout", "INTEGER"),
+    ("design_f64", "BLOB"),
+    ("outputs_layout", "INTEGER"),
+    ("outputs_f64", "BLOB"),
+)
 
 
 #: Indexes beside the UNIQUE (model_hash, design_hash) one (look-ups by design): a model's
@@ -419,21 +507,6 @@ def _count_query(model: str | None, status: str | None) -> tuple[str, list]:
     return "SELECT COUNT(*) FROM evaluations" + (
         " WHERE " + " AND ".join(where) if where else ""
     ), args
-
-
-def _row(row) -> Evaluation:
-    h, design, outputs, status, error, wall, worker, calls, seed = row
-    return Evaluation(
-        design=json.loads(design),
-        outputs=None if outputs is None else json.loads(outputs),
-        status=status,
-        error=error,
-        wall_time=wall or 0.0,
-        worker=worker or "",
-        calls=calls or 0,
-        seed=seed,
-        design_hash=h,
-    )
 
 
 def _columns(

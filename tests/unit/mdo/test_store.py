@@ -122,3 +122,40 @@ def test_the_readers_queries_use_indexes(tmp_path):
             r[0] for r in again._db.execute("SELECT name FROM sqlite_master WHERE type = 'index'")
         }
         assert {"evaluations_model_id", "evaluations_status"} <= names
+
+
+def test_designs_read_back_exactly_from_their_float64_bytes_or_their_json(tmp_path):
+    import math
+
+    path = tmp_path / "s.db"
+    awkward = [0.1, -0.0, 5e-324, 1.7976931348623157e308, 2.0 / 3.0, math.inf]
+    rows = [
+        Evaluation({"a": v, "b": 1.0 + i}, {"f": v}, design_hash=f"h{i}")
+        for i, v in enumerate(awkward)
+    ]
+    rows.append(Evaluation({"a": 1, "b": 2.5}, {"f": 1.0, "n": 3}, design_hash="int"))  # ints stay
+    rows.append(Evaluation({"b": 0.5, "a": 0.25, "c": 3.0}, None, "failed", "x", design_hash="c"))
+    with EvaluationStore(path) as store:
+        store.put_many("m", rows)
+        back = store.records("m")
+    assert back == rows
+    assert [list(e.design) for e in back] == [list(e.design) for e in rows]  # key order kept
+    assert type(back[-2].design["a"]) is int and type(back[-2].outputs["n"]) is int
+    assert math.copysign(1, back[1].design["a"]) < 0 and math.copysign(1, back[1].outputs["f"]) < 0
+    with sqlite3.connect(path) as db:
+        stored = {
+            h: (d, o)
+            for h, d, o in db.execute(
+                "SELECT design_hash, design_f64, outputs_f64 FROM evaluations"
+            )
+        }
+    assert stored["int"] == (None, None) and stored["c"][1] is None
+    assert all(all(stored[f"h{i}"]) for i in range(len(awkward)))
+    # rows an earlier railmdo wrote (JSON only) read the same
+    with sqlite3.connect(path) as db:
+        db.execute(
+            "UPDATE evaluations SET layout = NULL, design_f64 = NULL, outputs_layout = NULL, "
+            "outputs_f64 = NULL"
+        )
+    with EvaluationStore(path) as store:
+        assert store.records("m") == rows
