@@ -336,12 +336,12 @@ class EvaluationStore:
         h, design, outputs, status, error, wall, worker, calls, seed, dl, dv, ol, ov = row
         if dv is not None:
             names, st = self._layout(dl)
-            decoded = dict(zip(names, st.unpack(dv), strict=True))
+            decoded = dict(zip(names, st.unpack(dv)))  # noqa: B905 - one length by layout
         else:
             decoded = json.loads(design)
         if ov is not None:
             names, st = self._layout(ol)
-            out = dict(zip(names, st.unpack(ov), strict=True))
+            out = dict(zip(names, st.unpack(ov)))  # noqa: B905
         else:
             out = None if outputs is None else json.loads(outputs)
         return Evaluation(
@@ -472,9 +472,11 @@ _INSERT = """INSERT INTO evaluations (model_hash, design_hash, design, outputs, 
         seed = excluded.seed, created = excluded.created
     WHERE evaluations.status = 'failed' AND evaluations.error LIKE '%timeout after %'"""
 
+# the JSON texts only where a row has no bytes (a text column costs a Python string per row)
 _COLUMNS = (
-    "design_hash, design, outputs, status, error, wall_time, worker, calls, seed, layout, "
-    "design_f64, outputs_layout, outputs_f64"
+    "design_hash, CASE WHEN design_f64 IS NULL THEN design END, "
+    "CASE WHEN outputs_f64 IS NULL THEN outputs END, status, error, wall_time, worker, calls, "
+    "seed, layout, design_f64, outputs_layout, outputs_f64"
 )
 #: Design and outputs also as float64 bytes with the id of their names' layout (table
 #: ``layouts``): read without parsing text (issue 27: 125,000 rows in about a second). The
