@@ -100,6 +100,12 @@ def spread(values) -> float:
     return float((v.max() - v.min()) / abs(v.min()))
 
 
+def percent(fraction: float) -> str:
+    """A fraction in percent: one decimal, two significant digits below 1 % (0.037 %)."""
+    v = 100 * fraction
+    return f"{v:.2g} %" if abs(v) < 1 else f"{v:.1f} %"
+
+
 def verdict(group: list[Curve]) -> str:
     """The plain verdict on one group's seeds."""
     finals = [c.final_best for c in group]
@@ -107,7 +113,7 @@ def verdict(group: list[Curve]) -> str:
         c = group[0]
         tail = c.tail_gain()
         still = (
-            f"; its best still fell {100 * tail:.1f} % over the last quarter of its designs: "
+            f"; its best still fell {percent(tail)} over the last quarter of its designs: "
             "the budget is short"
             if tail > TAIL_LIMIT
             else ""
@@ -117,9 +123,9 @@ def verdict(group: list[Curve]) -> str:
         return "not converged: a seed found no feasible design; raise the budget"
     s = spread(finals)
     if s <= SPREAD_LIMIT:
-        return f"converged within {100 * s:.1f} % across {len(group)} seeds"
+        return f"converged within {percent(s)} across {len(group)} seeds"
     return (
-        f"not converged: spread {100 * s:.1f} % > {100 * SPREAD_LIMIT:.0f} %; raise the budget "
+        f"not converged: spread {percent(s)} > {100 * SPREAD_LIMIT:.0f} %; raise the budget "
         "(`[optimizer] generations`, `population` or `polish_iterations`)"
     )
 
@@ -151,7 +157,7 @@ def section(runs: Runs, criteria: list[str], figure: str | None) -> list[str]:
                     f"{c.ga_designs}" + (f" + {len(c.best) - c.ga_designs}" if c.polish else ""),
                     f"{c.ga_best:.5g}",
                     f"{c.final_best:.5g}" if c.polish else "-",
-                    "-" if np.isnan(tail) else f"{100 * tail:.1f} %",
+                    "-" if np.isnan(tail) else percent(tail),
                     *(fmt(o[k]) if k in o else "-" for k in criteria),
                 ]
             )
@@ -181,7 +187,7 @@ def section(runs: Runs, criteria: list[str], figure: str | None) -> list[str]:
                 if len(vals) >= 2:
                     parts.append(
                         f"{SHORT[k]} {fmt(min(vals))}-{fmt(max(vals), UNITS[k])} "
-                        f"({100 * spread(vals):.1f} %)"
+                        f"({percent(spread(vals))})"
                     )
             if parts:
                 line += "; best designs across seeds: " + ", ".join(parts)

@@ -11,6 +11,7 @@ import pytest
 from railmdo.mdo.rail.export import export_design
 from railmdo.mdo.rail.rail_study import RailStudy, load_results
 from railmdo.mdo.rail.report import final_best, folder_compromise, write_report
+from railmdo.mdo.rail.report.convergence import percent
 from railmdo.vehiclemodels.vehicle import load_vehicle
 
 ARGS = dict(
@@ -45,9 +46,9 @@ def test_convergence_across_two_seeds_of_a_real_study(folder):
     for label, seed in (("w1-1-4", 0), ("w1-1-4.s1", 1)):
         assert re.search(rf"\| nu = \[1, 1, 4\] \| {seed} \| {re.escape(label)} \| ", section)
     verdict = (
-        f"converged within {spread:.1f} % across 2 seeds"
+        f"converged within {percent(spread / 100)} across 2 seeds"
         if spread <= 2
-        else f"not converged: spread {spread:.1f} % > 2 %"
+        else f"not converged: spread {percent(spread / 100)} > 2 %"
     )
     assert f"- nu = [1, 1, 4]: {verdict}" in section
     assert "best designs across seeds: V_c" in section

@@ -18,6 +18,7 @@ from railmdo.mdo.rail.report import (
     running_best,
     write_report,
 )
+from railmdo.mdo.rail.report.convergence import percent
 from railmdo.mdo.results import GenerationRecord, StudyResult
 from railmdo.mdo.scalarization import Penalty, WeightedSum
 from railmdo.mdo.store import Evaluation, design_hash
@@ -169,7 +170,7 @@ def test_convergence_spread_across_seeds_keyed_on_weights_and_seed(study, tmp_pa
     assert 0 < spread < 2
     text = "\n".join(convergence.section(runs, CRITERIA, None))
     assert "## Convergence" in text
-    assert f"nu = [1, 1, 1]: converged within {spread:.1f} % across 2 seeds" in text
+    assert f"nu = [1, 1, 1]: converged within {percent(spread / 100)} across 2 seeds" in text
     assert re.search(r"\| nu = \[1, 1, 1\] \| 7 \| repeat-b \| 40 \|", text)
     # a seed that found a much worse design: not converged, with the spread it measured
     worse = [
@@ -183,7 +184,7 @@ def test_convergence_spread_across_seeds_keyed_on_weights_and_seed(study, tmp_pa
     finals = [c.final_best for c in curves(runs)[("weights", (1.0, 1.0, 1.0))]]
     spread = 100 * (max(finals) - min(finals)) / min(finals)
     text = "\n".join(convergence.section(runs, CRITERIA, None))
-    assert f"not converged: spread {spread:.1f} % > 2 %; raise the budget" in text
+    assert f"not converged: spread {percent(spread / 100)} > 2 %; raise the budget" in text
 
 
 def test_one_seed_says_it_cannot_show_a_spread_and_the_sqp_stage_follows_the_ga(study, tmp_path):
