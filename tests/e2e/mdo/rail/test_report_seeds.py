@@ -14,6 +14,9 @@ from railmdo.mdo.rail.report import final_best, folder_compromise, write_report
 from railmdo.mdo.rail.report.convergence import percent
 from railmdo.vehiclemodels.vehicle import load_vehicle
 
+#: Two real runs and a report with every figure: about 35 s on 2 loaded cores.
+pytestmark = pytest.mark.slow
+
 ARGS = dict(
     disciplines=["stability", "ride"],
     design={"variables": ["k1y", "k2y", "c2y", "k2z", "c2z"]},
