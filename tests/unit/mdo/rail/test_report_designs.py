@@ -235,3 +235,26 @@ def test_many_designs_are_drawn_as_a_density(study, tmp_path, monkeypatch):
     r = result(study, evals)
     paths = plots.plot_pairs(r, r.non_dominated(), tmp_path, {"w1-1-1": r.best})
     assert len(paths) == 3 and all(p.stat().st_size > 5_000 for p in paths)
+
+
+def test_derived_columns_through_their_affine_map_equal_the_design_space_exactly(tmp_path):
+    from railmdo.mdo.rail.report.data import affine_columns
+
+    study = RailStudy.from_arguments(
+        tmp_path, design={"variables": ["Sx_carbody", "Sz_carbody", "k1y"]}
+    )
+    space = study.design_space
+    lo, hi = space.bounds
+    rng = np.random.default_rng(6)
+    designs = [
+        dict(zip(space.names, map(float, lo + (hi - lo) * rng.random(3)), strict=True))
+        for _ in range(50)
+    ]
+    fast = affine_columns(space.principal_moments, space.names, designs[:3])
+    assert fast is not space.principal_moments
+    assert all(fast(d) == space.principal_moments(d) for d in designs)  # to the last bit
+
+    def squared(d):
+        return {"q": d["k1y"] ** 2}
+
+    assert affine_columns(squared, space.names, designs[:3]) is squared  # not affine: kept
