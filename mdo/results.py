@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -102,10 +103,43 @@ class StudyResult:
         Nothing is re-run. Returns ``(utility, evaluation)`` of the feasible evaluations,
         best first. An unnormalized utility is normalized at this study's nominal values.
         """
+        values = self.utility_values(utility)
+        order = np.argsort(values, kind="stable")  # ties in first-asked order
+        return [(float(values[i]), self.evaluations[i]) for i in order if np.isfinite(values[i])]
+
+    def utility_values(self, utility: Utility | None = None) -> np.ndarray:
+        """The utility (default: the study's own) of every evaluation, in the order of
+        :attr:`evaluations`; inf where the design failed or is infeasible. An unnormalized
+        utility is normalized at this study's nominal values. A weighted sum is computed in
+        numpy with the same operations in the same order as its ``__call__`` (equal to the
+        last bit); any other utility is called per design."""
+        utility = self.utility if utility is None else utility
         u = utility.with_nominal(self.nominal) if utility.normalize else utility
-        scored = [(u(e.outputs), e) for e in self.evaluations if self.feasible(e)]
-        scored.sort(key=lambda t: t[0])
-        return scored
+        crits = list(u.criteria)
+        out = np.full(len(self.evaluations), np.inf)
+        pool, _ = self._criteria_table(crits)
+        if not pool:
+            return out
+        where = {id(e): i for i, e in enumerate(self.evaluations)}
+        index = np.array([where[id(e)] for e in pool])
+        if isinstance(u, WeightedSum):
+            get = operator.itemgetter(*crits)
+            raw = np.array([get(e.outputs) for e in pool], float).reshape(len(pool), len(crits))
+            total = np.zeros(len(pool))
+            with np.errstate(divide="ignore"):
+                for j, k in enumerate(crits):
+                    sense = u.senses.get(k, "min")
+                    f = raw[:, j]
+                    if u.normalize:
+                        nom = u.nominal[k]
+                        s = np.where(f != 0, nom / f, np.inf) if sense == "max" else f / nom
+                    else:
+                        s = f if sense == "min" else -f
+                    total = total + u.weights[k] * s
+            out[index] = total
+        else:
+            out[index] = [u(e.outputs) for e in pool]
+        return out
 
     def _oriented(self, evals: Sequence[Evaluation], criteria: Sequence[str]) -> np.ndarray:
         return np.array(
@@ -127,11 +161,36 @@ class StudyResult:
         for c in crits:
             if c not in self.criteria:
                 raise ValueError(f"criteria: unknown criterion {c!r} (known: {self.criteria})")
-        pool = [e for e in self.evaluations if (self.feasible(e) if feasible_only else e.ok)]
+        pool, pts = self._criteria_table(crits, feasible_only)
         if not pool:
             return []
-        mask = non_dominated_mask(self._oriented(pool, crits))
+        mask = non_dominated_mask(pts)
         return [e for e, keep in zip(pool, mask, strict=True) if keep]
+
+    def _criteria_table(
+        self, crits: Sequence[str], feasible_only: bool = True
+    ) -> tuple[list[Evaluation], np.ndarray]:
+        """The successful (or feasible) evaluations and their criteria (n, k), maximized ones
+        negated: one pass over the outputs, the constraints checked in numpy (what
+        :meth:`feasible` checks, for 125,000 designs in a fraction of a second)."""
+        ok = [e for e in self.evaluations if e.ok]
+        cons = list(self.constraints) if feasible_only else []
+        eqs = list(self.equalities) if feasible_only else []
+        cols = [*crits, *cons, *eqs]
+        if not ok:
+            return [], np.empty((0, len(crits)))
+        get = operator.itemgetter(*cols)
+        rows = [get(e.outputs) for e in ok]
+        table = np.array(rows, float).reshape(len(ok), len(cols))
+        k, c = len(crits), len(cons)
+        keep = np.ones(len(ok), bool)
+        if c:
+            keep &= np.all(table[:, k : k + c] <= self.feasibility_tol, axis=1)
+        if eqs:
+            keep &= np.all(np.abs(table[:, k + c :]) <= self.feasibility_tol, axis=1)
+        sign = np.array([-1.0 if self.senses.get(x, "min") == "max" else 1.0 for x in crits])
+        pool = [e for e, f in zip(ok, keep.tolist(), strict=True) if f]
+        return pool, table[keep, :k] * sign
 
     def hypervolume(
         self, criteria: Sequence[str] | None = None, reference: Sequence[float] | None = None

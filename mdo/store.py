@@ -14,7 +14,14 @@ Schema (table ``evaluations``)::
     calls INTEGER                discipline evaluations it needed
     seed INTEGER                 study seed of the run that evaluated it
     created REAL                 unix time
+    layout INTEGER, design_f64 BLOB             design values as float64 bytes, names in
+    outputs_layout INTEGER, outputs_f64 BLOB    table ``layouts`` (id, names JSON); NULL when
+                                                a value is not a float (JSON is the record)
     UNIQUE (model_hash, design_hash)
+
+Indexes: (model_hash, id) for a model's rows in order and reads after a row id, (status,
+model_hash) for counts by status; the UNIQUE one for look-ups by design. A store of an earlier
+railmdo gains the columns and indexes when opened; its rows are read from their JSON.
 
 The store runs in WAL mode with ``synchronous = FULL`` (every commit is durable); only the
 driver process writes, in ``BEGIN IMMEDIATE`` transactions with a busy timeout. Closing a store
@@ -31,6 +38,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
+import math
 import os
 import random
 import sqlite3
@@ -101,6 +109,8 @@ class EvaluationStore:
             )
         self.path = str(path)
         self.timeout = float(timeout)
+        self._layouts: dict[tuple[str, ...], int] = {}  # design names -> layout id
+        self._structs: dict[int, tuple[tuple[str, ...], struct.Struct]] = {}  # and back
         memory = self.path == ":memory:"
         if not memory:
             _check_path(Path(self.path))
@@ -183,6 +193,15 @@ class EvaluationStore:
                     created REAL,
                     UNIQUE (model_hash, design_hash))"""
             )
+            columns = {r[1] for r in self._db.execute("PRAGMA table_info(evaluations)")}
+            for name, kind in _BINARY_COLUMNS:
+                if name not in columns:  # a store of an earlier railmdo: its rows keep JSON
+                    self._db.execute(f"ALTER TABLE evaluations ADD COLUMN {name} {kind}")
+            self._db.execute(
+                "CREATE TABLE IF NOT EXISTS layouts (id INTEGER PRIMARY KEY, names TEXT UNIQUE)"
+            )
+            for sql in _INDEXES:  # the report's and the dashboard's queries (store.py tests)
+                self._db.execute(sql)
             self._db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
             self._db.execute(
                 "INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (SCHEMA_VERSION,)
@@ -252,34 +271,90 @@ class EvaluationStore:
 
     def put_many(self, model: str, evaluations: Iterable[Evaluation]) -> int:
         """Insert evaluations in one ``BEGIN IMMEDIATE`` transaction; returns rows added."""
-        rows = [
-            (
-                model,
-                e.design_hash or design_hash(e.design),
-                json.dumps(e.design),
-                None if e.outputs is None else json.dumps(e.outputs),
-                e.status,
-                e.error,
-                e.wall_time,
-                e.worker,
-                e.calls,
-                e.seed,
-                time.time(),
-            )
-            for e in evaluations
-        ]
-        if not rows:
+        evaluations = list(evaluations)
+        if not evaluations:
             return 0
-        before = self._db.total_changes
         with self._guard("writing evaluations"):
             self._db.execute("BEGIN IMMEDIATE")
             try:
+                rows = [
+                    (
+                        model,
+                        e.design_hash or design_hash(e.design),
+                        json.dumps(e.design),
+                        None if e.outputs is None else json.dumps(e.outputs),
+                        e.status,
+                        e.error,
+                        e.wall_time,
+                        e.worker,
+                        e.calls,
+                        e.seed,
+                        time.time(),
+                        *self._binary(e.design),
+                        *(self._binary(e.outputs) if e.outputs is not None else (None, None)),
+                    )
+                    for e in evaluations
+                ]
+                before = self._db.total_changes  # the layouts added are not rows
                 self._db.executemany(_INSERT, rows)
                 self._db.execute("COMMIT")
             except BaseException:
                 self._rollback()
                 raise
         return self._db.total_changes - before
+
+    def _binary(self, values: Mapping[str, float]) -> tuple[int | None, bytes | None]:
+        """A design's (or outputs') values as float64 bytes and the id of its names' layout
+        (inside a write transaction): what reading decodes without parsing text. A mapping
+        with a value that is not a float (an int, say) keeps its JSON form only, read back as
+        written."""
+        if not all(type(v) is float for v in values.values()):
+            return None, None
+        names = tuple(values)
+        layout = self._layouts.get(names)
+        if layout is None:
+            text = json.dumps(names)
+            self._db.execute("INSERT OR IGNORE INTO layouts (names) VALUES (?)", (text,))
+            layout = self._db.execute("SELECT id FROM layouts WHERE names = ?", (text,)).fetchone()[
+                0
+            ]
+            self._layouts[names] = layout
+        return layout, struct.pack(f"<{len(names)}d", *values.values())
+
+    def _layout(self, layout: int) -> tuple[tuple[str, ...], struct.Struct]:
+        """The design names of a layout id and the struct of their float64 values."""
+        known = self._structs.get(layout)
+        if known is None:
+            (text,) = self._db.execute(
+                "SELECT names FROM layouts WHERE id = ?", (layout,)
+            ).fetchone()
+            names = tuple(json.loads(text))
+            known = self._structs[layout] = (names, struct.Struct(f"<{len(names)}d"))
+        return known
+
+    def _row(self, row) -> Evaluation:
+        h, design, outputs, status, error, wall, worker, calls, seed, dl, dv, ol, ov = row
+        if dv is not None:
+            names, st = self._layout(dl)
+            decoded = dict(zip(names, st.unpack(dv)))  # noqa: B905 - one length by layout
+        else:
+            decoded = json.loads(design)
+        if ov is not None:
+            names, st = self._layout(ol)
+            out = dict(zip(names, st.unpack(ov)))  # noqa: B905
+        else:
+            out = None if outputs is None else json.loads(outputs)
+        return Evaluation(
+            design=decoded,
+            outputs=out,
+            status=status,
+            error=error,
+            wall_time=wall or 0.0,
+            worker=worker or "",
+            calls=calls or 0,
+            seed=seed,
+            design_hash=h,
+        )
 
     def get_many(self, model: str, hashes: Sequence[str]) -> dict[str, Evaluation]:
         """Stored evaluations of ``model`` among ``hashes`` (hash -> Evaluation)."""
@@ -294,7 +369,7 @@ class EvaluationStore:
                     f"AND design_hash IN ({marks})",
                     [model, *part],
                 ):
-                    e = _row(row)
+                    e = self._row(row)
                     found[e.design_hash] = e
         return found
 
@@ -306,15 +381,26 @@ class EvaluationStore:
             sql += " WHERE model_hash = ?"
             args.append(model)
         with self._guard("reading evaluations"):
-            return [_row(r) for r in self._db.execute(sql + " ORDER BY id", args)]
+            return [self._row(r) for r in self._db.execute(sql + " ORDER BY id", args)]
 
-    def count(self, model: str | None = None) -> int:
+    def records_after(self, last_id: int, model: str | None = None) -> tuple[list[Evaluation], int]:
+        """The evaluations stored after row ``last_id`` (of one model hash, if given), in
+        insertion order, and the last row id read: what a reader that refreshes asks for
+        (pass the returned id next time; 0 at first)."""
+        sql = f"SELECT id, {_COLUMNS} FROM evaluations WHERE id > ?"
+        args: list = [int(last_id)]
+        if model is not None:
+            sql += " AND model_hash = ?"
+            args.append(model)
+        with self._guard("reading evaluations"):
+            rows = self._db.execute(sql + " ORDER BY id", args).fetchall()
+            return [self._row(r[1:]) for r in rows], (rows[-1][0] if rows else int(last_id))
+
+    def count(self, model: str | None = None, status: str | None = None) -> int:
+        """Rows stored (of one model hash, with one status: ``"ok"`` or ``"failed"``)."""
+        sql, args = _count_query(model, status)
         with self._guard("counting evaluations"):
-            if model is None:
-                return self._db.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0]
-            return self._db.execute(
-                "SELECT COUNT(*) FROM evaluations WHERE model_hash = ?", (model,)
-            ).fetchone()[0]
+            return self._db.execute(sql, args).fetchone()[0]
 
     def to_csv(self, path: str | Path, model: str | None = None) -> Path:
         """Write the evaluations as CSV: one column per design variable and output."""
@@ -376,35 +462,115 @@ def _check_path(path: Path) -> None:
 
 # a row is never overwritten, except a failure that was only a timeout (see runner.py)
 _INSERT = """INSERT INTO evaluations (model_hash, design_hash, design, outputs, status, error,
-    wall_time, worker, calls, seed, created) VALUES (?,?,?,?,?,?,?,?,?,?,?)
+    wall_time, worker, calls, seed, created, layout, design_f64, outputs_layout, outputs_f64)
+    VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)
     ON CONFLICT (model_hash, design_hash) DO UPDATE SET design = excluded.design,
+        layout = excluded.layout, design_f64 = excluded.design_f64,
+        outputs_layout = excluded.outputs_layout, outputs_f64 = excluded.outputs_f64,
         outputs = excluded.outputs, status = excluded.status, error = excluded.error,
         wall_time = excluded.wall_time, worker = excluded.worker, calls = excluded.calls,
         seed = excluded.seed, created = excluded.created
     WHERE evaluations.status = 'failed' AND evaluations.error LIKE '%timeout after %'"""
 
-_COLUMNS = "design_hash, design, outputs, status, error, wall_time, worker, calls, seed"
+# the JSON texts only where a row has no bytes (a text column costs a Python string per row)
+_COLUMNS = (
+    "design_hash, CASE WHEN design_f64 IS NULL THEN design END, "
+    "CASE WHEN outputs_f64 IS NULL THEN outputs END, status, error, wall_time, worker, calls, "
+    "seed, layout, design_f64, outputs_layout, outputs_f64"
+)
+#: Design and outputs also as float64 bytes with the id of their names' layout (table
+#: ``layouts``): read without parsing text (issue 27: 125,000 rows in about a second). The
+#: JSON columns stay the record; a row without bytes (an earlier railmdo's, or a value
+#: that is not a float) is read from them.
+_BINARY_COLUMNS = (
+    ("layout", "INTEGER"),
+    ("design_f64", "BLOB"),
+    ("outputs_layout", "INTEGER"),
+    ("outputs_f64", "BLOB"),
+)
 
 
-def _row(row) -> Evaluation:
-    h, design, outputs, status, error, wall, worker, calls, seed = row
-    return Evaluation(
-        design=json.loads(design),
-        outputs=None if outputs is None else json.loads(outputs),
-        status=status,
-        error=error,
-        wall_time=wall or 0.0,
-        worker=worker or "",
-        calls=calls or 0,
-        seed=seed,
-        design_hash=h,
-    )
+#: Indexes beside the UNIQUE (model_hash, design_hash) one (look-ups by design): a model's
+#: rows in insertion order, and counts by status (of one model or of all), without a scan.
+_INDEXES = (
+    "CREATE INDEX IF NOT EXISTS evaluations_model_id ON evaluations (model_hash, id)",
+    "CREATE INDEX IF NOT EXISTS evaluations_status ON evaluations (status, model_hash)",
+)
+
+
+def _count_query(model: str | None, status: str | None) -> tuple[str, list]:
+    where, args = [], []
+    if model is not None:
+        where.append("model_hash = ?")
+        args.append(model)
+    if status is not None:
+        where.append("status = ?")
+        args.append(status)
+    return "SELECT COUNT(*) FROM evaluations" + (
+        " WHERE " + " AND ".join(where) if where else ""
+    ), args
+
+
+def _columns(
+    evaluations: Sequence[Evaluation],
+    derived: Callable[[Mapping[str, float]], Mapping[str, float]] | None,
+) -> tuple[list[str], list[str], list[str], list[str]]:
+    """The export's columns, and the design, derived and output names they hold (an output
+    named like a design entry gets the column ``output:<name>``)."""
+    dnames: dict[str, None] = {}
+    onames: dict[str, None] = {}
+    layouts: set[tuple] = set()  # the key layouts seen: a study's evaluations share a few
+    for e in evaluations:
+        layout = (tuple(e.design), tuple(e.outputs or ()))
+        if layout not in layouts:
+            layouts.add(layout)
+            dnames.update(dict.fromkeys(layout[0]))
+            onames.update(dict.fromkeys(layout[1]))
+    xnames: dict[str, None] = {}
+    if derived is not None:
+        seen: set[tuple] = set()
+        for e in evaluations:
+            keys = tuple(derived(e.design))
+            if keys not in seen:
+                seen.add(keys)
+                xnames.update(dict.fromkeys(keys))
+    ocols = [f"output:{n}" if n in dnames else n for n in onames]
+    meta = ["design_hash", "status", "error", "wall_time", "worker", "calls", "seed"]
+    cols = meta[:1] + list(dnames) + list(xnames) + ocols + meta[1:]
+    return cols, list(dnames), list(xnames), list(onames)
+
+
+def iter_rows(
+    evaluations: Sequence[Evaluation],
+    derived: Callable[[Mapping[str, float]], Mapping[str, float]] | None,
+    names: tuple[list[str], list[str], list[str]],
+    missing: object = "",
+):
+    """One flat row (a list in the columns' order, ``missing`` where a value is missing) per
+    evaluation, made as it is asked for; ``names``: the design, derived and output names of
+    :func:`_columns`."""
+    dnames, xnames, onames = names
+    for e in evaluations:
+        d, o = e.design, e.outputs or {}
+        x = derived(d) if derived is not None else {}
+        yield [
+            e.design_hash,
+            *[d.get(n, missing) for n in dnames],
+            *[x.get(n, missing) for n in xnames],
+            *[o.get(n, missing) for n in onames],
+            e.status,
+            e.error,
+            e.wall_time,
+            e.worker,
+            e.calls,
+            missing if e.seed is None else e.seed,
+        ]
 
 
 def flat_rows(
     evaluations: Sequence[Evaluation],
     derived: Callable[[Mapping[str, float]], Mapping[str, float]] | None = None,
-) -> tuple[list[str], list[dict]]:
+) -> tuple[list[str], list[list]]:
     """Flatten evaluations into (columns, rows) for tabular export.
 
     ``derived`` maps a design to further columns shown after the design variables (e.g. the
@@ -412,34 +578,10 @@ def flat_rows(
 
     An output named like a design entry (an IDF coupling: the promoted value and the value a
     discipline computed) gets the column ``output:<name>``, so neither overwrites the other.
+    A missing value (a failed design's outputs) is NaN.
     """
-    dnames: dict[str, None] = {}
-    onames: dict[str, None] = {}
-    for e in evaluations:
-        dnames.update(dict.fromkeys(e.design))
-        onames.update(dict.fromkeys(e.outputs or {}))
-
-    def column(name: str) -> str:
-        return f"output:{name}" if name in dnames else name
-
-    extra = [dict(derived(e.design)) if derived else {} for e in evaluations]
-    xnames = dict.fromkeys(k for x in extra for k in x)
-    meta = ["design_hash", "status", "error", "wall_time", "worker", "calls", "seed"]
-    cols = meta[:1] + list(dnames) + list(xnames) + [column(n) for n in onames] + meta[1:]
-    rows = []
-    for e, x in zip(evaluations, extra, strict=True):
-        r = {"design_hash": e.design_hash, **e.design, **x}
-        r.update({column(k): v for k, v in (e.outputs or {}).items()})
-        r.update(
-            status=e.status,
-            error=e.error,
-            wall_time=e.wall_time,
-            worker=e.worker,
-            calls=e.calls,
-            seed=e.seed,
-        )
-        rows.append(r)
-    return cols, rows
+    cols, *names = _columns(evaluations, derived)
+    return cols, list(iter_rows(evaluations, derived, names, math.nan))
 
 
 def write_csv(
@@ -447,14 +589,14 @@ def write_csv(
     path: str | Path,
     derived: Callable[[Mapping[str, float]], Mapping[str, float]] | None = None,
 ) -> Path:
-    """Write evaluations to a CSV file; missing values are empty cells; ``derived``: see
-    :func:`flat_rows`."""
-    cols, rows = flat_rows(evaluations, derived)
+    """Write evaluations to a CSV file, streamed (one row in memory at a time); missing values
+    are empty cells; ``derived``: see :func:`flat_rows`."""
+    cols, *names = _columns(evaluations, derived)
     path = Path(path)
     with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols, restval="")
-        w.writeheader()
-        w.writerows(rows)
+        w = csv.writer(fh)
+        w.writerow(cols)
+        w.writerows(iter_rows(evaluations, derived, names))
     return path
 
 
