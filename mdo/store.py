@@ -321,40 +321,8 @@ class EvaluationStore:
             self._layouts[names] = layout
         return layout, struct.pack(f"<{len(names)}d", *values.values())
 
-    def _layout(self, layout: int) -> tuple[tuple[str, ...], struct.Struct]:
-        """The design names of a layout id and the struct of their float64 values."""
-        known = self._structs.get(layout)
-        if known is None:
-            (text,) = self._db.execute(
-                "SELECT names FROM layouts WHERE id = ?", (layout,)
-            ).fetchone()
-            names = tuple(json.loads(text))
-            known = self._structs[layout] = (names, struct.Struct(f"<{len(names)}d"))
-        return known
-
     def _row(self, row) -> Evaluation:
-        h, design, outputs, status, error, wall, worker, calls, seed, dl, dv, ol, ov = row
-        if dv is not None:
-            names, st = self._layout(dl)
-            decoded = dict(zip(names, st.unpack(dv)))  # noqa: B905 - one length by layout
-        else:
-            decoded = json.loads(design)
-        if ov is not None:
-            names, st = self._layout(ol)
-            out = dict(zip(names, st.unpack(ov)))  # noqa: B905
-        else:
-            out = None if outputs is None else json.loads(outputs)
-        return Evaluation(
-            design=decoded,
-            outputs=out,
-            status=status,
-            error=error,
-            wall_time=wall or 0.0,
-            worker=worker or "",
-            calls=calls or 0,
-            seed=seed,
-            design_hash=h,
-        )
+        return decode_row(self._db, row, self._structs)
 
     def get_many(self, model: str, hashes: Sequence[str]) -> dict[str, Evaluation]:
         """Stored evaluations of ``model`` among ``hashes`` (hash -> Evaluation)."""
@@ -439,6 +407,43 @@ _ADVICE = (
         "(SQLite creates -wal and -shm files next to the store)",
     ),
 )
+
+
+def _layout(db, layout: int, cache: dict) -> tuple[tuple[str, ...], struct.Struct]:
+    """The names of a layout id (table ``layouts``) and the struct of their float64 values."""
+    known = cache.get(layout)
+    if known is None:
+        (text,) = db.execute("SELECT names FROM layouts WHERE id = ?", (layout,)).fetchone()
+        names = tuple(json.loads(text))
+        known = cache[layout] = (names, struct.Struct(f"<{len(names)}d"))
+    return known
+
+
+def decode_row(db, row, cache: dict) -> Evaluation:
+    """The :class:`Evaluation` of one row selected with :data:`_COLUMNS`, over connection ``db``
+    (the store's own or a read-only reader's); ``cache`` keeps the layouts read."""
+    h, design, outputs, status, error, wall, worker, calls, seed, dl, dv, ol, ov = row
+    if dv is not None:
+        names, st = _layout(db, dl, cache)
+        decoded = dict(zip(names, st.unpack(dv)))  # noqa: B905 - one length by layout
+    else:
+        decoded = json.loads(design)
+    if ov is not None:
+        names, st = _layout(db, ol, cache)
+        out = dict(zip(names, st.unpack(ov)))  # noqa: B905
+    else:
+        out = None if outputs is None else json.loads(outputs)
+    return Evaluation(
+        design=decoded,
+        outputs=out,
+        status=status,
+        error=error,
+        wall_time=wall or 0.0,
+        worker=worker or "",
+        calls=calls or 0,
+        seed=seed,
+        design_hash=h,
+    )
 
 
 def _check_path(path: Path) -> None:

@@ -46,7 +46,7 @@ from railmdo.mdo.rail.disciplines import SENSES, UNITS
 from railmdo.mdo.rail.progress import read_records
 from railmdo.mdo.rail.rail_study import STORE, RailStudy, RunFolderError, load_results
 from railmdo.mdo.scalarization import WeightedSum
-from railmdo.mdo.store import _COLUMNS, Evaluation, _row, to_pandas
+from railmdo.mdo.store import _COLUMNS, Evaluation, decode_row, to_pandas
 
 #: Run statuses, in the order a run passes through them.
 STATUSES = ("pending", "starting", "running", "interrupted", "finished")
@@ -99,6 +99,7 @@ class StudyReader:
         self._lock = threading.Lock()
         self._rows: list[StoredDesign] = []
         self._index: dict[str, int] = {}  # design hash -> position in _rows
+        self._layouts: dict = {}  # the store's value layouts read so far
         self._results_key: tuple = ()
         self._results: dict = {}
         self._nominal_at: int | None = None
@@ -143,12 +144,15 @@ class StudyReader:
                 f"SELECT id, created, {_COLUMNS} FROM evaluations WHERE id > ? OR "
                 "(status = 'failed' AND error LIKE '%timeout after %') ORDER BY id"
             )
-            with closing(db):
-                rows = db.execute(sql, (last,)).fetchall()
+            with closing(db):  # decoded while open: the value layouts are read from it
+                rows = [
+                    (int(r[0]), float(r[1] or 0.0), decode_row(db, r[2:], self._layouts))
+                    for r in db.execute(sql, (last,)).fetchall()
+                ]
             if rows:
                 self._version += 1
             for r in rows:
-                d = StoredDesign(int(r[0]), float(r[1] or 0.0), _row(r[2:]))
+                d = StoredDesign(*r)
                 at = self._index.get(d.evaluation.design_hash)
                 if at is None:
                     self._index[d.evaluation.design_hash] = len(self._rows)
