@@ -186,7 +186,7 @@ def check_study(args: argparse.Namespace) -> int:
         study.connect()
         study.close()
     vehicle = study.vehicle
-    backend = get_backend(config.execution.backend)
+    backend = get_backend(config.execution.backend)  # the inertia cross-check's
     inertia = None
     if Capability.MASS_MATRIX in backend.capabilities:
         inertia = inertia_report(vehicle, backend=backend)
@@ -218,6 +218,7 @@ def check_study(args: argparse.Namespace) -> int:
             "study": str(args.study),
             "valid": True,
             "backend": config.execution.backend,
+            "backends": {d: config.backend_for(d) for d in config.disciplines},
             "inertia_passed": None if inertia is None else inertia.passed,
             "nominal": indices,
             "failures": failures,
@@ -228,8 +229,9 @@ def check_study(args: argparse.Namespace) -> int:
         return 0 if ok else 1
     print(
         f"{args.study}: valid ({config.name}: {', '.join(config.disciplines)}, "
-        f"{len(study.design_space.names)} design variables, {len(study.plan())} run(s), "
-        f"backend {config.execution.backend})"
+        f"{len(study.design_space.names)} design variables, {len(study.plan())} run(s); "
+        + ", ".join(f"{d} on {config.backend_for(d)}" for d in config.disciplines)
+        + ")"
     )
     if inertia is not None:
         print(inertia.format())

@@ -24,7 +24,8 @@ def compute_details(study: RailStudy, designs: dict[str, dict[str, float]]) -> d
     from railmdo.vehiclemodels.stability import critical_speed
 
     space = study.design_space
-    backend = get_backend(study.config.execution.backend)
+    c = study.config
+    backend = get_backend(c.backend_for("stability"), dict(c.backend_options_for("stability")))
     options = dc_replace(study.config.stability.options(), track_modes=True)
     curving = next((d for d in study.disciplines() if d.name == "curving"), None)
     out: dict[str, dict] = {}

@@ -166,14 +166,23 @@ def _steps(best: np.ndarray) -> list[int]:
     return sorted(set(changed.tolist()) | {len(best) - 1})
 
 
+def _backends_text(c) -> str:
+    """``backend `exudyn``` or, with a backend per discipline, each one named."""
+    used = {d: c.backend_for(d) for d in c.disciplines}
+    if len(set(used.values())) == 1:
+        return f"backend {code(next(iter(used.values())))}"
+    return "backends " + ", ".join(f"{d} {code(b)}" for d, b in used.items())
+
+
 def _setup(study: RailStudy, nominal: Mapping[str, float], crits: list[str]) -> list[str]:
     c = study.config
     missing_d = [d for d in ("stability", "ride", "curving") if d not in c.disciplines]
     o = c.optimizer
     return [
         "## Set-up",
-        f"- vehicle {md(study.vehicle.name)} (every parameter as run: `vehicle.toml`), backend "
-        f"{code(c.execution.backend)}, seed {c.seed}",
+        f"- vehicle {md(study.vehicle.name)} (every parameter as run: `vehicle.toml`), "
+        + _backends_text(c)
+        + (f", seed {c.seed}" if c.seeds is None else f", seeds {', '.join(map(str, c.seeds))}"),
         f"- disciplines: {', '.join(c.disciplines)}"
         + (
             f" (left out: {', '.join(missing_d)}; eq. 17 reduced to the present terms)"
