@@ -140,6 +140,15 @@ def _entry(field: str, index: tuple[int, ...], labels: tuple[str, ...] | None) -
     return f"{field}[{', '.join(map(str, index))}]"
 
 
+FORCE_FIELDS = ("lateral", "vertical", "flange", "tgamma")
+
+
+def _attribute(obj: object, dotted: str) -> object:
+    for part in dotted.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
 def result_problem(method: str, result: object) -> str | None:
     """What is unusable in ``result`` of ``method`` (``"NaN in K0 (...)"``), or None."""
     if method not in _RESULTS:
@@ -150,9 +159,12 @@ def result_problem(method: str, result: object) -> str | None:
     labels = tuple(getattr(result, "coordinates", ()) or ()) or (
         lateral_labels() if method == "lateral_matrices" else None
     )
+    if method == "simulate_curving" and getattr(result, "forces", None) is not None:
+        n = len(np.asarray(result.time))  # the backend's own forces: (n, 8) each, finite
+        fields = {**fields, **{f"forces.{f}": (n, 8) for f in FORCE_FIELDS}}
     for field, shape in fields.items():
         try:
-            arr = np.asarray(getattr(result, field), dtype=float)
+            arr = np.asarray(_attribute(result, field), dtype=float)
         except (TypeError, ValueError) as exc:
             return f"a {field} that is not an array of numbers ({exc})"
         if arr.ndim != len(shape) or any(

@@ -370,6 +370,9 @@ class CurvingResult:
     #: time (s) from which the history is the quasi-static solution, the run having settled
     #: (``CurvingOptions.settled_switch``); None when it was integrated to the end
     settled_at: float | None = None
+    #: where the wheel-rail forces come from: ``"railmdo"`` (its contact law applied to the
+    #: backend's coordinates) or ``"backend"`` (the backend's own, ``CurvingHistory.forces``)
+    force_source: str = "railmdo"
 
     @property
     def distance(self) -> np.ndarray:
@@ -482,7 +485,12 @@ class CurvingResult:
         c = self.case
         lines = [
             f"vehicle {self.vehicle!r}, backend {self.backend}, R {c.radius:g} m, cant "
-            f"{c.cant:g} m, {self.speed:g} m/s (balanced {c.balanced_speed:.1f} m/s)",
+            f"{c.cant:g} m, {self.speed:g} m/s (balanced {c.balanced_speed:.1f} m/s); "
+            + (
+                "wheel-rail forces: the backend's own"
+                if self.force_source == "backend"
+                else "wheel-rail forces: railmdo's contact law on the backend's coordinates"
+            ),
             "angle of attack (mrad), peak / steady: "
             + ", ".join(
                 f"ws{w + 1} {p * 1e3:.2f}/{s * 1e3:.2f}"
@@ -537,6 +545,7 @@ class CurvingResult:
         out: dict[str, Any] = {
             "vehicle": self.vehicle,
             "backend": self.backend,
+            "force_source": self.force_source,
             "case": {
                 "tangent_m": c.tangent,
                 "transition_m": c.transition,
@@ -698,6 +707,11 @@ def evaluate_history(
         g, delta = model.bump_stop(b, car, [q[:, i] for i in BODY_DOFS[1 + b]])
         bump_d[:, b], bump_f[:, b] = delta, g[0]
     mu = model.contact.friction
+    own = getattr(history, "forces", None)  # absent on a history-like object
+    if own is not None:  # the backend's own contact forces: the indices come from them
+        lat, vert = np.asarray(own.lateral, float), np.asarray(own.vertical, float)
+        flange, tg = np.asarray(own.flange, float), np.asarray(own.tgamma, float)
+        tread = None  # the tread's share is the backend's business
     return CurvingResult(
         vehicle=vehicle.name,
         backend=history.backend,
@@ -724,6 +738,7 @@ def evaluate_history(
         wheelset_x=tuple(float(x) for x in wheelset_x(vehicle)),
         normal_load_demand=normal_load_demand(vehicle, case, speed, t),
         settled_at=getattr(history, "settled_at", None),  # absent on a history-like object
+        force_source="railmdo" if own is None else "backend",
     )
 
 

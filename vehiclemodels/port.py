@@ -347,6 +347,25 @@ class CurvingLinearPart:
 
 
 @dataclass(frozen=True)
+class CurvingForces:
+    """A curving backend's own wheel-rail forces over time, per wheel: arrays (n, 8), N, the
+    wheels front to rear, left then right (1L 1R 2L ...), in the track frame (as
+    :class:`railmdo.vehiclemodels.curving.CurvingResult` holds them).
+
+    ``lateral``: the rail's lateral force on the wheel, in the track plane, positive toward the
+    field side (the Y of Y/Q); ``vertical``: the track-normal load (Q); ``flange``: the flange
+    contact's normal force (0 where the flange does not touch); ``tgamma``: the creep work per
+    metre, T-gamma (N). When a backend returns them, L/V, T-gamma, Nadal margins, C_p and the
+    running-safety quantities come from these forces, not from railmdo's contact law.
+    """
+
+    lateral: np.ndarray
+    vertical: np.ndarray
+    flange: np.ndarray
+    tgamma: np.ndarray
+
+
+@dataclass(frozen=True)
 class CurvingHistory:
     """What ``simulate_curving`` returns: the 21 coordinates and their rates over time.
 
@@ -359,6 +378,9 @@ class CurvingHistory:
     the post-processing to the quasi-static mass-transfer formula. ``stopped``: why the route
     stopped before the end of the curve (empty when it got there); the history then ends where
     it stopped, so that the analysis can name what ran away before the engine failed.
+    ``forces``: the backend's own wheel-rail forces (:class:`CurvingForces`); None (a
+    backend that gives coordinates only) leaves them to railmdo's contact law, applied to the
+    coordinates (``CurvingResult.force_source`` says which).
     ``settled_at``: the time (s) from which the history is the quasi-static solution, the
     run having settled (:class:`~railmdo.vehiclemodels.curving_model.SettleMonitor`); None
     when it was integrated to the end.
@@ -374,3 +396,4 @@ class CurvingHistory:
     wheel_loads: np.ndarray | None = None
     stopped: str = ""
     settled_at: float | None = None
+    forces: CurvingForces | None = None
