@@ -14,8 +14,8 @@ Splits (``name: GA generations, SQP iterations, SQP starts``):
 - ``ga4+sqp8``: a short GA, a longer polish;
 - ``ga4+sqp3x3``: a short GA, 3-iteration polishes from its 3 best distinct designs;
 - ``sqp16``: SQP alone from the nominal design (16 iterations);
-- ``reference``: SLSQP run to convergence (at most 40 iterations, ftol 1e-9) from the three
-  best distinct designs already in the store for this weight set (whatever earlier splits and
+- ``reference``: SLSQP run to convergence (at most 30 iterations, ftol 1e-9) from the
+  best design already in the store for this weight set (whatever earlier splits and
   seeds found), the reference optimum the others are measured against.
 
 Run: ``python benchmarks/optimizer_split.py [--seeds 0,1,2] [--folder DIR] [--splits a,b]``;
@@ -57,7 +57,7 @@ SPLITS = {
         Split("ga4+sqp8", 4, 8),
         Split("ga4+sqp3x3", 4, 3, 3),
         Split("sqp16", 0, 16),
-        Split("reference", 0, 40, 3),
+        Split("reference", 0, 30, 1),
     )
 }
 
