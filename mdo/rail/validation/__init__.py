@@ -14,7 +14,8 @@ or ``railmdo validate [--backend NAME] [--only ...] [--out DIR] [--json] [--all]
 
 Layout: :mod:`.catalogue` (the :class:`Case` record, :class:`Near` and :class:`Trend`
 expectations, discovery of the families), one module per family (:mod:`.stability`,
-:mod:`.contact`, :mod:`.ride`, :mod:`.curving`, :mod:`.mdo`), :mod:`.runner` (:func:`run`),
+:mod:`.contact`, :mod:`.contact_geometry`, :mod:`.ride`, :mod:`.curving`, :mod:`.safety`,
+:mod:`.comfort`, :mod:`.mdo`, each with its ``<family>.cases.toml``), :mod:`.runner` (:func:`run`),
 :mod:`.result` (the result objects), :mod:`.report` (text, markdown, figures).
 
 Adding a family (say wear) is one module in this package, like ``ride.py``, holding the

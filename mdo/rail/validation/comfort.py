@@ -6,16 +6,15 @@ Table 3 are the ride family's ``ride.iso2631_weighting`` cases.)"""
 from __future__ import annotations
 
 import numpy as np
-from railmdo.mdo.rail.validation.catalogue import Case, Family, Near, Trend
+from railmdo.mdo.rail.validation.catalogue import Family
 from railmdo.vehiclemodels.comfort import psd_rms, rms_percentile_95, weighting
 from railmdo.vehiclemodels.lateral_ride import lateral_ride, output_map
 from railmdo.vehiclemodels.layout import build_layout, wheelset_x
-from railmdo.vehiclemodels.port import Backend, Capability
+from railmdo.vehiclemodels.port import Backend
 from railmdo.vehiclemodels.ride import RideAnalysisError, RideOptions
 from railmdo.vehiclemodels.vehicle import load_vehicle
 from scipy.signal import lsim
 
-LATERAL = Capability.LATERAL
 #: The lateral ride's operating case of the checks: 40 m/s on FRA class 6, 0.5-40 Hz.
 OPTIONS = RideOptions(speed=40.0, track="fra6", f_min=0.5, f_max=40.0)
 
@@ -156,77 +155,4 @@ def _below_not_above(got, preset: str, speeds) -> list[str]:
     return [] if list(got) == want else [f"stationary at {speeds} m/s: {got}, want {want}"]
 
 
-def _cases() -> tuple[Case, ...]:
-    return (
-        Case(
-            id="comfort.p95_of_5s_rms.gaussian",
-            title="EN 12299's P95 of 5 s RMS values: formula against a simulated record",
-            source="Gaussian approximation of the mean square over T, variance (1/T) int S^2 df "
-            "(vehiclemodels/comfort.py); a 4000 s seeded record of 0.5-10 Hz noise",
-            quantity="P95 of 5 s RMS / overall RMS (-)",
-            inputs={"f_low": 0.5, "f_high": 10.0, "duration": 5.0},
-            expected=Near(simulated_p95, rel=0.02, route="simulated record"),
-            justification="the formula's own error (the mean square is chi-square, not "
-            "Gaussian) plus the sampling error of a percentile over 800 windows",
-            compute=formula_p95,
-        ),
-        Case(
-            id="comfort.weighted_rms.narrow_bands",
-            title="ISO 2631-1 weighted RMS of narrow bands: |W(f)| times the unweighted RMS",
-            source="definition of the frequency-weighted RMS a_w (ISO 2631-1:1997, 6.4.2)",
-            quantity="a_w / a of 0.1 Hz bands at 1, 4, 10 Hz, Wk then Wd (-)",
-            inputs={"centres": (1.0, 4.0, 10.0)},
-            expected=Near(weighting_at, rel=2e-3, route="the weighting at the centre"),
-            justification="the weighting's variation across the 0.1 Hz band (< 0.2 %)",
-            compute=narrow_band_weighting,
-        ),
-        Case(
-            id="comfort.lateral_ride.time_domain.he_mcphee_2005",
-            title="lateral ride at 40 m/s on FRA 6: frequency response against a time-domain "
-            "integration of the same linear model (random-phase realization)",
-            source="scipy.signal.lsim of the 17-DOF model with the track forcing assembled in "
-            "the time domain from alignment and cross-level signals",
-            quantity="RMS lateral acceleration front/centre/rear (m/s^2), RMS secondary lateral "
-            "working spaces (m)",
-            inputs={"preset": "he_mcphee_2005"},
-            expected=Near(time_domain_rms, rel=0.05, route="lsim"),
-            justification="measured 1.02 % for any seed (no cross terms in the realization): "
-            "the time route's 0.05 Hz rectangle rule and its 1 kHz input interpolation",
-            compute=frequency_domain_rms,
-            capability=LATERAL,
-        ),
-        Case(
-            id="comfort.lateral_ride.doubled_psd.he_mcphee_2005",
-            title="a doubled track PSD doubles every lateral variance",
-            source="linearity of the response",
-            quantity="variance ratio of every lateral RMS output (-)",
-            inputs={"preset": "he_mcphee_2005"},
-            expected=Near(2.0, rel=1e-10),
-            justification="round-off only",
-            compute=doubled_psd_ratio,
-            capability=LATERAL,
-        ),
-        Case(
-            id="comfort.lateral_ride.critical_speed.he_mcphee_2005",
-            title="a stationary lateral ride below the critical speed, none above it",
-            source="the linear model's eigenvalues: the hunting mode grows above V_c (80-100 "
-            "m/s for this vehicle)",
-            quantity="stationary answer at 40 and 100 m/s",
-            inputs={"preset": "he_mcphee_2005", "speeds": (40.0, 100.0)},
-            expected=Trend(
-                "an answer at 40 m/s; at 100 m/s, above V_c, the reason and no number",
-                _below_not_above,
-                "stationary == [True, False]",
-            ),
-            justification="a growing mode has no stationary response",
-            compute=stationary_at,
-            capability=LATERAL,
-        ),
-    )
-
-
-FAMILY = Family(
-    name="comfort",
-    title="Comfort: ISO 2631-1 and EN 12299 indices, the lateral ride",
-    cases=_cases(),
-)
+FAMILY = Family.load("comfort", globals())

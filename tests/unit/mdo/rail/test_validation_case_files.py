@@ -153,8 +153,7 @@ def test_missing_field_is_named():
 def test_every_family_reads_its_case_file():
     here = Path(railmdo.mdo.rail.validation.__file__).parent
     for name, family in families().items():
-        if not (here / f"{name}.cases.toml").is_file():
-            continue  # an all-Python family (safety, comfort: not yet converted)
+        assert (here / f"{name}.cases.toml").is_file(), f"family {name} has no case file"
         module = __import__(f"railmdo.mdo.rail.validation.{name}", fromlist=["FAMILY"])
         again = Family.load(name, vars(module), family.figures)
         assert again.title == family.title and again.title
