@@ -2,20 +2,18 @@
 
 Reports the median wall time of ``contact_geometry()`` (301 shifts, -15 ... 15 mm by 0.1 mm),
 of the eight conicities at 1-8 mm, and of the nine Annex E cases from their reference delta_r.
+Cases run interleaved after one warm-up each (benchmarks/timing.py).
 Run: ``python benchmarks/contact_geometry.py [rounds]`` (default 3).
 """
 
 from __future__ import annotations
 
-import os
-import statistics
 import sys
-import time
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+from timing import interleaved, medians_ms  # first: one BLAS thread before numpy loads
 
-from railmdo.vehiclemodels.contact_geometry import (  # noqa: E402
+# isort: split
+from railmdo.vehiclemodels.contact_geometry import (
     ANNEX_E_CASES,
     annex_e_conicity,
     annex_e_delta_r,
@@ -24,34 +22,20 @@ from railmdo.vehiclemodels.contact_geometry import (  # noqa: E402
 )
 
 
-def _timed(fn) -> float:
-    t = time.perf_counter()
-    fn()
-    return time.perf_counter() - t
-
-
 def main(rounds: int = 3) -> None:
-    table, curve, annex = [], [], []
-    for _ in range(rounds):
-        geo = None
+    geo = contact_geometry()
 
-        def build():
-            nonlocal geo
-            geo = contact_geometry()
+    def annex() -> None:
+        for case in ANNEX_E_CASES:
+            y, dr = annex_e_delta_r(case)
+            for a in annex_e_conicity(case)[0]:
+                equivalent_conicity(y, dr, a)
 
-        table.append(_timed(build))
-        curve.append(_timed(geo.conicity_curve))
-
-        def cases():
-            for case in ANNEX_E_CASES:
-                y, dr = annex_e_delta_r(case)
-                for a in annex_e_conicity(case)[0]:
-                    equivalent_conicity(y, dr, a)
-
-        annex.append(_timed(cases))
-    print(f"contact table (301 shifts): {statistics.median(table):.3f} s")
-    print(f"conicity at 1-8 mm: {1000 * statistics.median(curve):.1f} ms")
-    print(f"nine Annex E cases (594 conicities): {statistics.median(annex):.3f} s")
+    cases = {"table": contact_geometry, "curve": geo.conicity_curve, "annex": annex}
+    ms = medians_ms(interleaved(cases, rounds))
+    print(f"contact table (301 shifts): {ms['table'] / 1e3:.3f} s")
+    print(f"conicity at 1-8 mm: {ms['curve']:.1f} ms")
+    print(f"nine Annex E cases (594 conicities): {ms['annex'] / 1e3:.3f} s")
 
 
 if __name__ == "__main__":

@@ -9,10 +9,12 @@ Run: ``python benchmarks/pareto.py [n]``.
 
 from __future__ import annotations
 
-import statistics
 import sys
 import time
 
+from timing import interleaved, medians_ms  # first: one BLAS thread before numpy loads
+
+# isort: split
 import numpy as np
 from railmdo.mdo.pareto import non_dominated_mask
 
@@ -25,12 +27,8 @@ def pairwise(points: np.ndarray) -> np.ndarray:
 
 
 def median_time(fn, rounds: int = 3) -> float:
-    times = []
-    for _ in range(rounds):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
+    """Median wall time (s) of ``rounds`` calls after one warm-up (benchmarks/timing.py)."""
+    return medians_ms(interleaved({"fn": fn}, rounds))["fn"] / 1e3
 
 
 def main(n: int = 125_000) -> None:
@@ -44,7 +42,9 @@ def main(n: int = 125_000) -> None:
         front = int(non_dominated_mask(pts).sum())
         print(f"ep set: {t:.3f} s  ({label}, {n:,} designs, {front:,} EP-optimal)")
     small = surface[:8000]
-    t_old = median_time(lambda: pairwise(small), rounds=1)
+    t = time.perf_counter()
+    pairwise(small)  # once, no warm-up: seconds a call
+    t_old = time.perf_counter() - t
     t_new = median_time(lambda: non_dominated_mask(small))
     print(
         f"8,000 designs: pairwise {t_old:.2f} s, sweep {t_new * 1e3:.1f} ms "

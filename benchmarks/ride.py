@@ -12,22 +12,20 @@ Run: ``python benchmarks/ride.py [rounds]``.
 
 from __future__ import annotations
 
-import os
 import sys
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+from timing import eig_floor, interleaved, medians_ms, print_table  # first: one BLAS thread
 
-import numpy as np  # noqa: E402
-from railmdo.adapters import get_backend  # noqa: E402
-from railmdo.vehiclemodels.ride import (  # noqa: E402
+# isort: split
+import numpy as np
+from railmdo.adapters import get_backend
+from railmdo.vehiclemodels.ride import (
     RideOptions,
     analyse_vertical,
     carbody_from_options,
     ride_quality,
 )
-from railmdo.vehiclemodels.vehicle import load_vehicle  # noqa: E402
-from timing import eig_floor, interleaved, medians_ms, print_table  # noqa: E402
+from railmdo.vehiclemodels.vehicle import load_vehicle
 
 
 def main(rounds: int = 100) -> None:

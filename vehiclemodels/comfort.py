@@ -153,6 +153,25 @@ def band_mean_squares(
     return values[..., 1] - values[..., 0]
 
 
+def total_and_band_rms(
+    f: np.ndarray, stack: np.ndarray, f_min: float, f_max: float, edges: np.ndarray, n_bands: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """RMS of every row of ``stack`` (PSDs per Hz on the ride grid ``f``, see
+    :func:`cumulative_simpson`) over ``[f_min, f_max]`` Hz, and of its first ``n_bands`` rows in
+    each band ``edges`` (n, 2): one running integral for both."""
+    cum = cumulative_simpson(f, stack)  # at the even nodes f[::2]
+    nodes = f[::2]
+    i0, i1 = np.searchsorted(nodes, [f_min, f_max])
+    totals = np.sqrt(np.clip(cum[:, i1] - cum[:, i0], 0, None))
+    bands = np.sqrt(np.clip(band_mean_squares(nodes, None, edges, cum[:n_bands]), 0, None))
+    return totals, bands
+
+
+def split_rows(values: np.ndarray, names, size: int) -> dict[str, np.ndarray]:
+    """Consecutive blocks of ``size`` rows of ``values``, one per name in turn."""
+    return {name: values[size * k : size * (k + 1)] for k, name in enumerate(names)}
+
+
 def sperling_weighting(f: np.ndarray) -> np.ndarray:
     """Sperling's vertical frequency factor B(f) (Garg & Dukkipati 1984, sec. 11.3)."""
     f = np.asarray(f, float)

@@ -45,12 +45,12 @@ from typing import Any
 
 import numpy as np
 from railmdo.vehiclemodels.comfort import (
-    band_mean_squares,
     comfort_indices,
-    cumulative_simpson,
     n_mv_class,
     sperling_wz,
+    split_rows,
     third_octave_bands,
+    total_and_band_rms,
     weighting,
 )
 from railmdo.vehiclemodels.layout import CARBODY, build_layout, wheelset_x
@@ -334,13 +334,9 @@ def analyse_lateral(
     acc, ws_psd = psd[:3] * omega**4, psd[3:]
     w2 = {name: weighting(name, f) ** 2 for name in LATERAL_WEIGHTINGS}
     stack = np.concatenate([acc * w2[name] for name in LATERAL_WEIGHTINGS] + [ws_psd])
-    cum = cumulative_simpson(f, stack)
-    nodes = f[::2]
-    i0, i1 = np.searchsorted(nodes, [options.f_min, options.f_max])
-    totals = np.sqrt(np.clip(cum[:, i1] - cum[:, i0], 0, None))
-    bands = np.sqrt(np.clip(band_mean_squares(nodes, None, edges, cum[:6]), 0, None))
-    rms = {name: totals[3 * k : 3 * k + 3] for k, name in enumerate(LATERAL_WEIGHTINGS)}
-    band_rms = {name: bands[3 * k : 3 * k + 3] for k, name in enumerate(LATERAL_WEIGHTINGS)}
+    totals, bands = total_and_band_rms(f, stack, options.f_min, options.f_max, edges, 6)
+    rms = split_rows(totals, LATERAL_WEIGHTINGS, 3)
+    band_rms = split_rows(bands, LATERAL_WEIGHTINGS, 3)
     if not np.all(np.isfinite(totals)):
         raise RideAnalysisError("the lateral ride response is not finite")
     notes = []

@@ -33,11 +33,11 @@ from railmdo.vehiclemodels.carbody import CarbodyError, FlexibleCarbody, flexibl
 from railmdo.vehiclemodels.comfort import (
     LATERAL_WEIGHTINGS,
     VERTICAL_WEIGHTINGS,
-    band_mean_squares,
-    cumulative_simpson,
     nominal_band_label,
     sperling_wz,
+    split_rows,
     third_octave_bands,
+    total_and_band_rms,
     weighting,
 )
 from railmdo.vehiclemodels.irregularity import TrackError, TrackSpectrum, track_spectrum
@@ -675,18 +675,11 @@ def analyse_vertical(
         + [lat * w2[name] for name in (*LATERAL_WEIGHTINGS, "none")]
         + [ws_psd]
     )
-    cum = cumulative_simpson(f, stack)  # at the even nodes f[::2]
-    nodes = f[::2]
-    i0, i1 = np.searchsorted(nodes, [options.f_min, options.f_max])
-    totals = np.sqrt(np.clip(cum[:, i1] - cum[:, i0], 0, None))
     n_w = len(A_R_WEIGHTINGS)
-    bands = np.sqrt(np.clip(band_mean_squares(nodes, None, edges, cum[: 5 * n_w]), 0, None))
-    rms = {name: totals[5 * k : 5 * k + 5] for k, name in enumerate(A_R_WEIGHTINGS)}
-    band_rms = {name: bands[5 * k : 5 * k + 5] for k, name in enumerate(A_R_WEIGHTINGS)}
-    lat_rms = {
-        name: totals[5 * (n_w + k) : 5 * (n_w + k) + 5]
-        for k, name in enumerate((*LATERAL_WEIGHTINGS, "none"))
-    }
+    totals, bands = total_and_band_rms(f, stack, options.f_min, options.f_max, edges, 5 * n_w)
+    rms = split_rows(totals, A_R_WEIGHTINGS, 5)
+    band_rms = split_rows(bands, A_R_WEIGHTINGS, 5)
+    lat_rms = split_rows(totals[5 * n_w :], (*LATERAL_WEIGHTINGS, "none"), 5)
     ws_rms = totals[-4:]
     h_k = options.working_space_limit
     a_r = float(

@@ -86,6 +86,22 @@ def _compare(name: str, labels, mine: np.ndarray, ref: np.ndarray, rtol: float) 
     return out
 
 
+#: The wheelsets' labels, as the angles of attack are reported.
+WHEELSET_LABELS = tuple(f"wheelset{w + 1}" for w in range(4))
+
+
+def compare_values(mine, ref, which: str, rtol: float) -> list[str]:
+    """The angles of attack per wheelset and the L/V per wheel of two curving results, their
+    ``"peak"`` (over the run) or ``"end"`` (steady, at the curve's end) values, by
+    :func:`_compare`."""
+    attr = "peak" if which == "peak" else "steady"
+    aoa = (getattr(mine, f"{attr}_angle_of_attack"), getattr(ref, f"{attr}_angle_of_attack"))
+    lv = (getattr(mine, f"{attr}_lv"), getattr(ref, f"{attr}_lv"))
+    return _compare(f"{which} angle of attack", WHEELSET_LABELS, *aoa, rtol) + _compare(
+        f"{which} L/V", WHEEL_LABELS, *lv, rtol
+    )
+
+
 def history_differences(mine, ref) -> np.ndarray:
     """Largest scaled difference of each of the 21 coordinates' histories (see the module
     docstring): ``mine`` interpolated on ``ref``'s time points."""
@@ -149,21 +165,6 @@ def _check_speed(backend: Backend, reference: Backend, vehicle: Vehicle, speed: 
             f"reference's largest value of that kind; tolerance {HISTORY_TOLERANCE:g}): {worst}"
             + ("; ..." if len(bad) > 4 else "")
         )
-    wheelsets = [f"wheelset{w + 1}" for w in range(4)]
-    problems += _compare(
-        "peak angle of attack",
-        wheelsets,
-        mine.peak_angle_of_attack,
-        ref.peak_angle_of_attack,
-        PEAK_TOLERANCE,
-    )
-    problems += _compare("peak L/V", WHEEL_LABELS, mine.peak_lv, ref.peak_lv, PEAK_TOLERANCE)
-    problems += _compare(
-        "end angle of attack",
-        wheelsets,
-        mine.steady_angle_of_attack,
-        ref.steady_angle_of_attack,
-        STEADY_TOLERANCE,
-    )
-    problems += _compare("end L/V", WHEEL_LABELS, mine.steady_lv, ref.steady_lv, STEADY_TOLERANCE)
+    problems += compare_values(mine, ref, "peak", PEAK_TOLERANCE)
+    problems += compare_values(mine, ref, "end", STEADY_TOLERANCE)
     return problems

@@ -69,14 +69,24 @@ def _relative(name: str, got: float, want: float, tol: float, unit: str = "") ->
     ]
 
 
-def check_lateral(backend: Backend, reference: Backend, vehicle: Vehicle) -> list[str]:
+def _matrices(
+    backend: Backend, reference: Backend, vehicle: Vehicle, kind: str, names: tuple[str, ...]
+):
+    """Both backends' ``<kind>_matrices`` of the vehicle (timed) and the problems of the
+    backend's: the named matrices not symmetric, M not positive definite."""
     from railmdo.adapters.conformance.timing import timed
+
+    method = f"{kind}_matrices"
+    mine = timed("backend", method, getattr(backend, method), vehicle)
+    ref = timed("reference", method, getattr(reference, method), vehicle)
+    problems = [p for name in names for p in _symmetric(name, getattr(mine, name))]
+    return mine, ref, problems + _positive_definite("M", mine.M)
+
+
+def check_lateral(backend: Backend, reference: Backend, vehicle: Vehicle) -> list[str]:
     from railmdo.vehiclemodels.stability import analyse
 
-    m = timed("backend", "lateral_matrices", backend.lateral_matrices, vehicle)
-    ref = timed("reference", "lateral_matrices", reference.lateral_matrices, vehicle)
-    problems = _symmetric("M", m.M) + _symmetric("K0", m.K0) + _symmetric("C0", m.C0)
-    problems += _positive_definite("M", m.M)
+    m, ref, problems = _matrices(backend, reference, vehicle, "lateral", ("M", "K0", "C0"))
     if problems:
         return problems
     mine, want = analyse(m), analyse(ref)
@@ -113,13 +123,9 @@ def _frequencies(v, n: int = 3) -> np.ndarray:
 
 
 def check_vertical(backend: Backend, reference: Backend, vehicle: Vehicle) -> list[str]:
-    from railmdo.adapters.conformance.timing import timed
     from railmdo.vehiclemodels.ride import RideOptions, analyse_vertical
 
-    v = timed("backend", "vertical_matrices", backend.vertical_matrices, vehicle)
-    ref = timed("reference", "vertical_matrices", reference.vertical_matrices, vehicle)
-    problems = _symmetric("M", v.M) + _symmetric("K", v.K) + _symmetric("C", v.C)
-    problems += _positive_definite("M", v.M)
+    v, ref, problems = _matrices(backend, reference, vehicle, "vertical", ("M", "K", "C"))
     if problems:
         return problems
     options = RideOptions()
@@ -140,13 +146,9 @@ def check_curving(
 ) -> list[str]:
     import time
 
-    from railmdo.adapters.conformance.curving import CASE, SPEEDS, _compare, _reference_run
+    from railmdo.adapters.conformance.curving import CASE, SPEEDS, _reference_run, compare_values
     from railmdo.adapters.conformance.timing import record
-    from railmdo.vehiclemodels.curving import (
-        WHEEL_LABELS,
-        curving_performance,
-        vertical_equilibrium_error,
-    )
+    from railmdo.vehiclemodels.curving import curving_performance, vertical_equilibrium_error
 
     speed = (speeds or SPEEDS)[0]  # one speed per vehicle: steady values, not histories
     ref, _ = _reference_run(reference, vehicle, speed)
@@ -155,15 +157,7 @@ def check_curving(
     record("backend", "simulate_curving", time.perf_counter() - t)
     if not np.all(np.isfinite(mine.q)) or mine.time[-1] < 0.99 * CASE.end / speed:
         return ["curving history: non-finite, or ends before the curve's end"]
-    wheelsets = [f"wheelset{w + 1}" for w in range(4)]
-    problems = _compare(
-        "end angle of attack",
-        wheelsets,
-        mine.steady_angle_of_attack,
-        ref.steady_angle_of_attack,
-        STEADY_TOLERANCE,
-    )
-    problems += _compare("end L/V", WHEEL_LABELS, mine.steady_lv, ref.steady_lv, STEADY_TOLERANCE)
+    problems = compare_values(mine, ref, "end", STEADY_TOLERANCE)
     error = vertical_equilibrium_error(mine)
     if error is not None and float(np.abs(error).max()) > LOAD_SUM_TOLERANCE:
         problems.append(

@@ -7,6 +7,7 @@ import dask
 import distributed  # (imported first: loads its config defaults before dask.config.set)
 import psutil
 import pytest
+from faulty_toy import faulty_designs, faulty_formulation
 from railmdo.mdo.distributed import (
     DIED,
     DaskEvaluator,
@@ -20,24 +21,8 @@ from railmdo.mdo.testing import Wrapped, toy_disciplines
 
 import railmdo
 
-
-def faulty_formulation():
-    t1, t2 = toy_disciplines()
-    return Hybrid().build(
-        [
-            Wrapped(t1, fail_above=("a", 0.5), kill_above=("b", 0.9)),
-            Wrapped(t2, nan_above=("b", 0.6), fail_above=("a", 0.3)),
-        ]
-    )
-
-
 DESIGNS = [
-    {"a": 0.0, "b": 0.0},  # fine
-    {"a": 0.6, "b": 0.0},  # AnalysisError in t1 and t2
-    {"a": 0.0, "b": 0.7},  # NaN from t2
-    {"a": 0.4, "b": 0.0},  # AnalysisError in t2
-    {"a": 0.1, "b": 0.95},  # t1 kills its worker process, t2 gives NaN
-    {"a": 0.2, "b": 0.1},  # fine
+    *faulty_designs(),
     {"a": -0.3, "b": 0.2},  # fine
     {"a": -0.6, "b": -0.4},  # fine
 ]

@@ -2,6 +2,7 @@ import math
 
 import numpy as np
 import pytest
+from faulty_toy import faulty_designs, faulty_formulation
 from railmdo.mdo import sellar
 from railmdo.mdo.discipline import FunctionDiscipline
 from railmdo.mdo.evaluator import DIED, ProcessPoolEvaluator, SerialEvaluator, Task
@@ -10,26 +11,7 @@ from railmdo.mdo.runner import DesignEvaluator, DesignFailedError
 from railmdo.mdo.store import EvaluationStore
 from railmdo.mdo.testing import Wrapped, toy_disciplines
 
-
-def faulty_formulation():
-    t1, t2 = toy_disciplines()
-    return Hybrid().build(
-        [
-            Wrapped(t1, fail_above=("a", 0.5), kill_above=("b", 0.9)),
-            Wrapped(t2, nan_above=("b", 0.6), fail_above=("a", 0.3)),
-        ]
-    )
-
-
-def designs():
-    return [
-        {"a": 0.0, "b": 0.0},  # fine
-        {"a": 0.6, "b": 0.0},  # AnalysisError in t1 and t2
-        {"a": 0.0, "b": 0.7},  # NaN from t2
-        {"a": 0.4, "b": 0.0},  # AnalysisError in t2
-        {"a": 0.1, "b": 0.95},  # t1 kills its worker process, t2 gives NaN
-        {"a": 0.2, "b": 0.1},  # fine
-    ]
+designs = faulty_designs
 
 
 def run_all(evaluator, formulation, chosen=None):

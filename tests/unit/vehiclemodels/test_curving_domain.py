@@ -24,11 +24,6 @@ from railmdo.vehiclemodels.vehicle import load_vehicle
 
 
 @pytest.fixture(scope="module")
-def exudyn():
-    return get_backend("exudyn")
-
-
-@pytest.fixture(scope="module")
 def nominal(exudyn):
     return curving_performance(load_vehicle("he_mcphee_2005"), exudyn, CurveCase(), 25.0)
 

@@ -5,7 +5,6 @@ import pickle
 
 import numpy as np
 import pytest
-from railmdo.adapters import get_backend
 from railmdo.vehiclemodels.layout import wheelset_x
 from railmdo.vehiclemodels.ride import (
     RideAnalysisError,
@@ -22,11 +21,6 @@ from railmdo.vehiclemodels.vehicle import load_vehicle
 @pytest.fixture(scope="module")
 def vehicle():
     return load_vehicle("he_mcphee_2005")
-
-
-@pytest.fixture(scope="module")
-def reference():
-    return get_backend("reference")
 
 
 @pytest.mark.parametrize(

@@ -3,7 +3,6 @@ low ones): one clear error each, the right words for an undamped vs an unstable 
 
 import numpy as np
 import pytest
-from railmdo.adapters import get_backend
 from railmdo.vehiclemodels.irregularity import TrackError, table_spectrum
 from railmdo.vehiclemodels.ride import (
     RideAnalysisError,
@@ -14,11 +13,6 @@ from railmdo.vehiclemodels.ride import (
     ride_quality,
 )
 from railmdo.vehiclemodels.vehicle import load_vehicle
-
-
-@pytest.fixture(scope="module")
-def reference():
-    return get_backend("reference")
 
 
 def _pair(re, im):
