@@ -12,6 +12,14 @@ import railmdo
 ROOT = Path(__file__).resolve().parents[2]
 
 
+def in_a_neutral_folder(code: str) -> str:
+    """What ``python -c CODE`` prints, run from / (the repository's folders not on the path)."""
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd="/"
+    )
+    return out.stdout.strip()
+
+
 def test_version_is_the_distributions():
     assert railmdo.__version__ == distribution("railmdo").version
 
@@ -36,10 +44,7 @@ def test_no_old_top_level_names_are_installed():
         "import importlib.util as u; print([n for n in ('adapters', 'vehiclemodels', 'mdo')"
         " if u.find_spec(n) is not None])"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd="/"
-    )
-    assert out.stdout.strip() == "[]"
+    assert in_a_neutral_folder(code) == "[]"
     for group in ("console_scripts", "railmdo.backends"):
         for ep in entry_points(group=group):
             if ep.dist is not None and ep.dist.name == "railmdo":
@@ -51,10 +56,7 @@ def test_facade_is_lazy_and_complete():
         "import sys, railmdo; print([m for m in ('exudyn', 'pinocchio', 'numpy',"
         " 'railmdo.vehiclemodels', 'railmdo.mdo') if m in sys.modules])"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd="/"
-    )
-    assert out.stdout.strip() == "[]"
+    assert in_a_neutral_folder(code) == "[]"
     for name in railmdo.__all__:
         assert getattr(railmdo, name) is not None, name
     vehicle = railmdo.load_vehicle("manchester")

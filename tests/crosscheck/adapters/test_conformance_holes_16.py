@@ -35,6 +35,14 @@ def _text(report) -> str:
     return "\n".join(str(f) for f in report.findings)
 
 
+def _one_finding(backend):
+    """The single finding of a backend's failing conformance report (and the report)."""
+    report = conformance_report(backend)
+    assert not report.ok
+    (finding,) = report.findings
+    return finding, report
+
+
 class LateralReference(ReferenceBackend):
     name = "lateral_only"
     capabilities = frozenset({Capability.LATERAL})
@@ -163,9 +171,7 @@ def test_correct_backend_has_a_timing_line_and_no_warning():
 
 
 def test_raising_above_conicity_is_caught_on_the_high_corner():
-    report = conformance_report(RaisesAboveConicity())
-    assert not report.ok
-    (finding,) = report.findings
+    finding, report = _one_finding(RaisesAboveConicity())
     assert finding.vehicles == ("box_high",), report.format()
     assert "raised ValueError in lateral_matrices" in finding.message
     assert "conicity above 0.2 not supported" in finding.message
@@ -173,9 +179,7 @@ def test_raising_above_conicity_is_caught_on_the_high_corner():
 
 def test_nan_below_nominal_kx_is_caught_on_the_low_corner():
     assert conformance_vehicles()["box_low"].primary.kx < NOMINAL_KX
-    report = conformance_report(NanBelowNominalKx())
-    assert not report.ok
-    (finding,) = report.findings
+    finding, report = _one_finding(NanBelowNominalKx())
     assert "box_low" in finding.vehicles and "he_mcphee_2005" not in finding.vehicles
     assert "K0: shape (17, 17) or non-finite entries" in finding.message
 
@@ -216,9 +220,7 @@ def test_curving_conforms_on_the_base_of_the_wrong_ones():
 
 
 def test_curving_nan_at_25_m_s_is_caught():
-    report = conformance_report(NanAt25())
-    assert not report.ok
-    (finding,) = report.findings
+    finding, report = _one_finding(NanAt25())
     assert finding.vehicles == ("he_mcphee_2005 @ 25 m/s",), report.format()
     # the analysis itself refuses the non-finite states now (issue 16 item 6), naming them
     assert "non-finite" in finding.message

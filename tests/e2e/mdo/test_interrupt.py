@@ -16,10 +16,7 @@ from pathlib import Path
 import pytest
 from railmdo.mdo.algorithms import Optimizer
 from railmdo.mdo.checkpoint import CheckpointInUseError, load_checkpoint
-from railmdo.mdo.formulations import Hybrid
-from railmdo.mdo.scalarization import WeightedSum
-from railmdo.mdo.study import Study
-from railmdo.mdo.testing import toy_disciplines, toy_variables
+from toy_study import toy_study
 
 DRIVER = textwrap.dedent(
     """
@@ -170,14 +167,9 @@ def test_a_second_study_on_a_running_studys_checkpoint_is_refused(tmp_path):
     wait_for((tmp_path / "barrier" / "held").exists, proc, "the barrier")
 
     def second(**kw):
-        return Study(
-            toy_disciplines(),
-            toy_variables(),
-            Hybrid(),
-            WeightedSum({"f1": 1.0, "f2": 1.0}),
+        return toy_study(
             Optimizer("ga", generations=2, population=8),
             store=str(tmp_path / "s.db"),
-            progress=None,
             **kw,
         )
 

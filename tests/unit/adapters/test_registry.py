@@ -182,10 +182,15 @@ def test_plain_class_with_only_lateral_matrices_is_a_backend(third_party):
     assert conformance_report(backend).ok
 
 
-def test_missing_method_of_a_declared_capability_is_named(third_party):
+def _refusal(name: str) -> str:
+    """The message of the InvalidBackendError that ``get_backend(name)`` raises."""
     with pytest.raises(InvalidBackendError) as info:
-        get_backend("missing")
-    message = str(info.value)
+        get_backend(name)
+    return str(info.value)
+
+
+def test_missing_method_of_a_declared_capability_is_named(third_party):
+    message = _refusal("missing")
     assert "declares 'mass_matrix' but has no method mass_matrix()" in message
     assert "distribution acme-rail 2.0" in message
 
@@ -412,9 +417,7 @@ def test_a_call_outside_the_declared_validity_is_refused_and_recorded(third_part
 
 
 def test_a_malformed_validity_declaration_is_named(third_party):
-    with pytest.raises(InvalidBackendError) as info:
-        get_backend("bad_validity")
-    text = str(info.value)
+    text = _refusal("bad_validity")
     assert "validity['wheel_rail.conicty']: not a vehicle field" in text
     assert "validity['speed']: must be (low, high) with low <= high, got (30.0, 20.0)" in text
 

@@ -16,6 +16,7 @@ from railmdo.mdo.store import EvaluationStore
 from railmdo.mdo.study import Study
 from railmdo.mdo.testing import Wrapped, toy_disciplines, toy_variables
 from railmdo.mdo.variables import DesignVariable
+from toy_study import toy_study
 
 
 def sellar_study(tmp_path=None, **kw):
@@ -126,14 +127,9 @@ def test_pygmo_algorithms_run_by_name(name):
 
 
 def test_multiobjective_front_hypervolume_and_rescoring():
-    study = Study(
-        toy_disciplines(),
-        toy_variables(),
-        Hybrid(),
-        WeightedSum({"f1": 1.0, "f2": 1.0}),
+    study = toy_study(
         Optimizer("nsga2", generations=6, population=16),
         seed=3,
-        progress=None,
     )
     r = study.run()
     front = r.non_dominated()
@@ -165,15 +161,10 @@ def test_failed_designs_are_penalized_and_recorded():
 
 
 def test_moead_and_islands_with_processes():
-    study = Study(
-        toy_disciplines(),
-        toy_variables(),
-        Hybrid(),
-        WeightedSum({"f1": 1.0, "f2": 1.0}),
+    study = toy_study(
         Optimizer("moead", generations=3, population=10, islands=2),
         workers=2,
         seed=5,
-        progress=None,
     )
     r = study.run()
     assert {e.worker for e in r.evaluations} - {f"pid{os.getpid()}"}
@@ -223,14 +214,10 @@ def test_declaring_new_outputs_on_an_existing_store_evaluates_afresh(tmp_path):
 @pytest.mark.parametrize("workers", [1, 2])
 def test_sys_exit_in_a_discipline_is_recorded_as_a_failure(workers):
     t1, t2 = toy_disciplines()
-    r = Study(
-        [Wrapped(t1, exit_above=("a", 0.5)), t2],
-        toy_variables(),
-        Hybrid(),
-        WeightedSum({"f1": 1.0, "f2": 1.0}),
+    r = toy_study(
         Optimizer("ga", generations=2, population=8),
+        disciplines=[Wrapped(t1, exit_above=("a", 0.5)), t2],
         workers=workers,
-        progress=None,
     ).run()
     failed = [e for e in r.evaluations if not e.ok]
     assert failed and all(e.design["a"] > 0.5 for e in failed)
@@ -327,15 +314,10 @@ class Crash(BaseException):
 
 def test_resume_re_evaluates_rows_the_store_lost_after_the_checkpoint(tmp_path, monkeypatch):
     def toy(store):
-        return Study(
-            toy_disciplines(),
-            toy_variables(),
-            Hybrid(),
-            WeightedSum({"f1": 1.0, "f2": 1.0}),
+        return toy_study(
             Optimizer("ga", generations=5, population=12),
             store=str(store),
             seed=7,
-            progress=None,
         )
 
     reference = toy(tmp_path / "ref.db").run()

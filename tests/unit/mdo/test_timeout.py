@@ -12,10 +12,10 @@ from railmdo.mdo.discipline import FunctionDiscipline
 from railmdo.mdo.evaluator import ProcessPoolEvaluator, SerialEvaluator, Task
 from railmdo.mdo.formulations import Hybrid
 from railmdo.mdo.runner import DesignEvaluator
-from railmdo.mdo.scalarization import WeightedSum
 from railmdo.mdo.store import EvaluationStore
 from railmdo.mdo.study import Study
 from railmdo.mdo.testing import Wrapped, toy_disciplines, toy_variables
+from toy_study import toy_study
 
 DESIGNS = [{"a": a, "b": 0.1} for a in (-0.5, 0.0, 0.9, 0.2, -0.9, 0.4)]  # a = 0.9 hangs
 
@@ -60,16 +60,12 @@ def test_serial_evaluation_times_out_in_process():
 
 def test_a_study_goes_on_past_hung_designs(tmp_path):
     t1, t2 = toy_disciplines()
-    study = Study(
-        [Wrapped(t1, hang_above=("a", 0.4)), t2],
-        toy_variables(),
-        Hybrid(),
-        WeightedSum({"f1": 1.0, "f2": 1.0}),
+    study = toy_study(
         Optimizer("ga", generations=2, population=8),
+        disciplines=[Wrapped(t1, hang_above=("a", 0.4)), t2],
         workers=2,
         store=str(tmp_path / "s.db"),
         seed=1,
-        progress=None,
         timeout=0.5,
     )
     result = study.run()
