@@ -11,21 +11,18 @@ import subprocess
 import pytest
 from cli_runner import railmdo
 from railmdo.mdo.rail.cli import main
+from study_files import TINY_RUN
 
-TINY = """\
+TINY = (
+    """\
 name = "tiny"
 seed = 5
 disciplines = ["stability"]
 [design]
 variables = "table1"
-[optimizer]
-generations = 2
-population = 4
-islands = 1
-polish = false
-[execution]
-workers = 1
 """
+    + TINY_RUN
+)
 
 
 def stored(folder):

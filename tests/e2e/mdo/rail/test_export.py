@@ -11,8 +11,10 @@ from railmdo.mdo.rail.rail_study import RailStudy, load_results
 from railmdo.mdo.rail.report import final_best
 from railmdo.vehiclemodels.stability import StabilityOptions, critical_speed
 from railmdo.vehiclemodels.vehicle import load_vehicle
+from study_files import TINY_RUN
 
-TINY = """\
+TINY = (
+    """\
 name = "tiny"
 seed = 5
 vehicle = "he_mcphee_2005"
@@ -21,14 +23,9 @@ disciplines = ["stability"]
 weight_sets = [[0, 0, 1], [1, 1, 4]]
 [design]
 variables = ["k1x", "k1y", "k2y", "c2y", "m_bogie", "Sx_carbody"]
-[optimizer]
-generations = 2
-population = 4
-islands = 1
-polish = false
-[execution]
-workers = 1
 """
+    + TINY_RUN
+)
 
 
 @pytest.fixture(scope="module")

@@ -19,8 +19,10 @@ import pytest
 from cli_runner import railmdo
 from railmdo.mdo.rail.rail_study import RailStudy, load_results, weights_label
 from railmdo.mdo.rail.studyfile import StudyFileError
+from study_files import TINY_RUN
 
-TINY = """\
+TINY = (
+    """\
 name = "tiny"
 description = "{description}"
 seed = 3
@@ -28,14 +30,9 @@ vehicle = "{vehicle}"
 disciplines = ["stability"]
 [design]
 variables = ["k1x", "k1y", "k2y", "c2y", "m_bogie"]
-[optimizer]
-generations = 2
-population = 4
-islands = 1
-polish = false
-[execution]
-workers = 1
 """
+    + TINY_RUN
+)
 
 #: A vehicle file beside the study: the preset with a stiffer primary (N/m).
 VEHICLE = 'base = "he_mcphee_2005"\n[primary]\nkx = {kx}\n'
