@@ -7,7 +7,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from railmdo.mdo.rail.validation.catalogue import Case, Family, Measurement, Trend
+from railmdo.mdo.rail.validation.catalogue import Family, Measurement
 
 A, B = 7.0, 0.1  # the usual Ishigami constants (Ishigami & Homma 1990; Saltelli et al. 2008)
 N = 1024  # Saltelli base samples: N (D + 2) = 5120 evaluations, 0.2 s
@@ -54,27 +54,4 @@ def _within_confidence(got, n: int, seed: int) -> list[str]:
 
 S1, ST = analytic_indices()
 
-FAMILY = Family(
-    name="sensitivity",
-    title="Global sensitivity (SALib through railmdo.mdo.rail.sensitivity)",
-    cases=(
-        Case(
-            id="sensitivity.ishigami.sobol",
-            title="Sobol S1 and ST of the Ishigami function (a = 7, b = 0.1)",
-            source="Ishigami & Homma 1990; analytic indices in Saltelli et al. 2008, Global "
-            f"Sensitivity Analysis: The Primer, sec. 4.7: S1 = {S1[0]:.4f}, {S1[1]:.4f}, 0; "
-            f"ST = {ST[0]:.4f}, {ST[1]:.4f}, {ST[2]:.4f}",
-            quantity="S1_1..3, ST_1..3 (-)",
-            inputs={"n": N, "seed": SEED},
-            expected=Trend(
-                "every index within its 95 % bootstrap confidence half-width of the analytic value",
-                _within_confidence,
-                "|S - S_exact| <= S_conf (SALib's 95 % bootstrap half-width, ~0.06 at N = 1024)",
-            ),
-            justification="the estimator's own confidence at this N is the tolerance the "
-            "issue asks for; the sample is seeded, so the case is deterministic (seeds 0-5 all "
-            "pass, with errors below half the half-width at N = 1024)",
-            compute=sobol_ishigami,
-        ),
-    ),
-)
+FAMILY = Family.load("sensitivity", globals())
