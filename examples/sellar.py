@@ -2,7 +2,7 @@
 
 Usage::
 
-    python examples/sellar.py [OUTPUT_FOLDER] [--resume] [--workers N | --scheduler ADDRESS]
+    python -m railmdo.examples.sellar [OUTPUT_FOLDER] [--resume] [--workers N | --scheduler ADDRESS]
 
 Writes the evaluation store, a CSV of every evaluation and three plots into OUTPUT_FOLDER
 (a temporary folder if none is given). Kill it at any time and re-run with ``--resume``: it

@@ -295,6 +295,19 @@ def _how(exitcode: int | None) -> str:
     return f"exit code {exitcode}"
 
 
+def _guard_hint() -> str:
+    """The usual cause of workers dying at start when the driver is a script: its study runs
+    at import, and each spawned worker imports the script again."""
+    script = getattr(sys.modules.get("__main__"), "__file__", None)
+    if script is None:
+        return ""
+    name = os.path.basename(script)
+    return (
+        f"; if {name} starts the study when imported, put that under "
+        f'`if __name__ == "__main__":` (worker processes are spawned and import {name} again)'
+    )
+
+
 class _Worker:
     """One worker process, its pipe, its shared "running task" slot and its chunk."""
 
@@ -319,7 +332,10 @@ class _Worker:
 
     def assign(self, chunk: list) -> None:
         self.chunk = chunk
-        self.conn.send(chunk)
+        try:
+            self.conn.send(chunk)
+        except OSError:  # it died (e.g. while starting): the pool's wait sees it and re-queues
+            pass
 
     def running(self) -> tuple[int, float] | None:
         """(position in the chunk, monotonic start) of the task running now, if any."""
@@ -526,7 +542,7 @@ class ProcessPoolEvaluator:
                 self.close()
                 raise RuntimeError(
                     f"worker processes die while starting or between tasks "
-                    f"({_how(w.process.exitcode)}, {START_FAILURES} times in a row)"
+                    f"({_how(w.process.exitcode)}, {START_FAILURES} times in a row)" + _guard_hint()
                 )
         elif w.chunk is not None:
             position = r[0]

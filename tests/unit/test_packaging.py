@@ -27,6 +27,7 @@ def test_every_source_package_is_installed_under_railmdo():
             found.add(".".join(("railmdo", *rel)))
     found.add("railmdo.vehiclemodels.data")  # package data only
     found.add("railmdo.studies")  # the shipped study files (top-level studies/)
+    found.add("railmdo.examples")  # the examples and their inputs (top-level examples/)
     assert found == declared, "pyproject's package list and the source folders differ"
 
 

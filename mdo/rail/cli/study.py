@@ -21,6 +21,9 @@ from railmdo.mdo.rail.cli.common import CliError
 
 EXIT_INTERRUPTED = 130
 
+#: The example inputs of the docs (package data ``railmdo.examples``), for ``init --examples``.
+EXAMPLE_INPUTS = ("my_vehicle.toml", "my_psd.csv")
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run a study (default: the built-in default study)")
@@ -41,8 +44,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
     p = sub.add_parser("init", help="print an annotated study file (railmdo init > study.toml)")
-    p.add_argument("name", nargs="?", default="default", help="shipped study to print")
+    p.add_argument(
+        "name", nargs="?", default="default", help="shipped study to print (default: default)"
+    )
     p.add_argument("--list", action="store_true", help="list the shipped studies")
+    p.add_argument(
+        "--examples",
+        action="store_true",
+        help=f"instead, copy the example inputs ({', '.join(EXAMPLE_INPUTS)}) into the current "
+        "folder (an existing file is never overwritten)",
+    )
     p.set_defaults(run=init)
 
     p = sub.add_parser("resume", help="continue an interrupted run folder")
@@ -302,9 +313,31 @@ def report(args: argparse.Namespace) -> int:
     return 0
 
 
+def copy_examples(folder: Path) -> list[Path]:
+    """Copy :data:`EXAMPLE_INPUTS` into ``folder``; refuses (before copying any) when one is
+    there already, naming it."""
+    from importlib import resources
+
+    targets = [folder / name for name in EXAMPLE_INPUTS]
+    present = [str(t) for t in targets if t.exists()]
+    if present:
+        raise CliError(
+            f"--examples: {', '.join(present)} exist(s) already; nothing copied (remove or "
+            "rename, or run in another folder)"
+        )
+    source = resources.files("railmdo.examples")
+    for target in targets:
+        target.write_bytes(source.joinpath(target.name).read_bytes())
+    return targets
+
+
 def init(args: argparse.Namespace) -> int:
     from railmdo.mdo.rail.studyfile import shipped_names, shipped_text
 
+    if args.examples:
+        for path in copy_examples(Path.cwd()):
+            print(f"wrote {path.name}")
+        return 0
     if args.list:
         print("\n".join(shipped_names()))
         return 0
