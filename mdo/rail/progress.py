@@ -13,7 +13,9 @@ import math
 import signal
 import sqlite3
 import sys
+import time
 from contextlib import closing, contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
 
@@ -77,6 +79,39 @@ def _fmt(seconds: float) -> str:
     return _fmt_time(seconds) if math.isfinite(seconds) else "?"
 
 
+def run_budget(optimizer, kind: str, n_variables: int) -> int:
+    """Designs one run of a rail study asks for at most: a polish its iterations (and the
+    start) times the finite-difference stencil, a global run every individual of every
+    generation and of the initial population (``optimizer``: the study file's section)."""
+    if kind == "polish":
+        return (optimizer.polish_iterations + 1) * (n_variables + 1)
+    return optimizer.islands * optimizer.population * (optimizer.generations + 1)
+
+
+@dataclass
+class StudyClock:
+    """The clock of a whole study (all its runs): their budgets in designs asked (at most,
+    :func:`run_budget`), the designs the finished runs asked, the start time (monotonic s).
+
+    The rest of the study is projected as the running run's own ETA plus the later runs'
+    budgets at the seconds per asked design measured so far in the study (store hits and
+    impossible designs included, so a study whose weight sets share designs projects less).
+    """
+
+    budgets: list[int]
+    start: float = field(default_factory=time.monotonic)
+    asked_before: int = 0
+
+    def eta(self, position: int, asked_now: int, run_eta: float) -> float:
+        """Seconds left in the study while run ``position`` (1-based) runs, has asked
+        ``asked_now`` designs and expects ``run_eta`` s more."""
+        asked = self.asked_before + asked_now
+        if asked <= 0 or not math.isfinite(run_eta):
+            return math.nan
+        per_design = (time.monotonic() - self.start) / asked
+        return run_eta + per_design * sum(self.budgets[position:])
+
+
 class StudyProgress:
     """The sink of one run's progress.
 
@@ -90,6 +125,9 @@ class StudyProgress:
         Where to write; a terminal gets a live ``rich`` bar, anything else plain lines.
     interrupt
         The Ctrl-C flag checked after each generation.
+    position, clock
+        The run's place in the study, (i, N), shown as ``run i/N``, and the study's clock,
+        which gives the study-wide ETA (``study eta``) beside the run's own.
     """
 
     def __init__(
@@ -98,8 +136,13 @@ class StudyProgress:
         store: Path,
         stream: TextIO | None = sys.stderr,
         interrupt: Interrupt | None = None,
+        position: tuple[int, int] | None = None,
+        clock: StudyClock | None = None,
     ):
         self.label = label
+        self.position, self.clock = position, clock
+        self.title = label if position is None else f"run {position[0]}/{position[1]} {label}"
+        self.asked = 0
         self.store = Path(store)
         self.stream = stream
         self.interrupt = interrupt
@@ -134,12 +177,17 @@ class StudyProgress:
         hits = max(0, evaluations - computed)
         best_s = "-" if best is None else f"{best:.6g}"
         info = f"evaluations {evaluations}  failures {failures}  store hits {hits}  best {best_s}"
-        text = f"{self.label}: generation {step}/{total}  {info}  eta {_fmt(eta)}"
+        text = f"{self.title}: generation {step}/{total}  {info}  eta {_fmt(eta)}"
+        self.asked = evaluations
+        if self.clock is not None and self.position is not None:
+            study_eta = self.clock.eta(self.position[0], evaluations, eta)
+            text += f"  study eta {_fmt(study_eta)}"
+            info += f"  study eta {_fmt(study_eta)}"
         self.lines.append(text)
         if self._bar is not None:
             if not self._bar.task_ids:
                 self._bar.start()
-                self._bar.add_task(f"{self.label} generation", total=total, completed=0, info="")
+                self._bar.add_task(f"{self.title} generation", total=total, completed=0, info="")
             self._bar.update(self._bar.task_ids[0], completed=step, info=info)
             if step >= total:
                 self._bar.stop()
@@ -152,12 +200,12 @@ class StudyProgress:
             raise StudyInterrupted(self.label, step)
 
     def message(self, text: str) -> None:
-        self.lines.append(f"{self.label}: {text}")
+        self.lines.append(f"{self.title}: {text}")
         if self.stream is not None:
             if self._bar is not None:
-                self._bar.console.print(f"{self.label}: {text}", highlight=False, markup=False)
+                self._bar.console.print(f"{self.title}: {text}", highlight=False, markup=False)
             else:
-                self.stream.write(f"{self.label}: {text}\n")
+                self.stream.write(f"{self.title}: {text}\n")
                 self.stream.flush()
 
     def note(self, text: str) -> None:
@@ -165,5 +213,8 @@ class StudyProgress:
         self.message(text)
 
     def close(self) -> None:
+        if self.clock is not None:  # the designs this run asked count for the study's rate
+            self.clock.asked_before += self.asked
+            self.asked = 0
         if self._bar is not None:
             self._bar.stop()

@@ -44,7 +44,7 @@ from railmdo.mdo.checkpoint import FolderLock, UnreadableCheckpointError
 from railmdo.mdo.formulations import Hybrid
 from railmdo.mdo.islands import Migration
 from railmdo.mdo.rail.disciplines import CRITERIA, SENSES, UNITS
-from railmdo.mdo.rail.progress import Interrupt, StudyProgress
+from railmdo.mdo.rail.progress import Interrupt, StudyClock, StudyProgress, run_budget
 from railmdo.mdo.rail.studyfile import StudyFile, StudyFileError, load_study, parse_study
 from railmdo.mdo.results import ResultFormatError, StudyResult
 from railmdo.mdo.runner import NominalDesignError
@@ -448,25 +448,38 @@ class RailStudy:
                 if not (self.folder / "study.toml").exists():
                     self.write_study_file()
                 done = load_results(self.folder) if resume else {}
+                plan = self.plan()
+                self._clock = StudyClock([self.run_budget(s) for s in plan])
                 with self.interrupt.installed():
-                    for spec in self.plan():
+                    for i, spec in enumerate(plan, start=1):
                         if spec.label in done:  # finished before: its result, not its checkpoint
                             self.results[spec.label] = done[spec.label][1]
                             if self.progress is not None:
                                 self.progress.write(
-                                    f"{spec.label}: finished before; read from "
-                                    f"results/{spec.label}.json\n"
+                                    f"run {i}/{len(plan)} {spec.label}: finished before; read "
+                                    f"from results/{spec.label}.json\n"
                                 )
                             continue
-                        self.results[spec.label] = self._run_one(spec, resume)
+                        self.results[spec.label] = self._run_one(spec, resume, (i, len(plan)))
         finally:
             self.close()
         return self.results
 
-    def _run_one(self, spec: RunSpec, resume: bool) -> StudyResult:
+    def run_budget(self, spec: RunSpec) -> int:
+        """Designs run ``spec`` asks for at most (the store computes each design once)."""
+        return run_budget(self.config.optimizer, spec.kind, len(self.design_space.names))
+
+    def _run_one(self, spec: RunSpec, resume: bool, position=None) -> StudyResult:
         sink = None
         if self.progress is not None:
-            sink = StudyProgress(spec.label, self.folder / STORE, self.progress, self.interrupt)
+            sink = StudyProgress(
+                spec.label,
+                self.folder / STORE,
+                self.progress,
+                self.interrupt,
+                position,
+                getattr(self, "_clock", None),
+            )
         opt = self.optimizer()
         variables = nominal = None
         if spec.kind in ("weights", "polish"):

@@ -39,7 +39,7 @@ from railmdo.mdo.rail.cli import (
     study,
     validate,
 )
-from railmdo.mdo.rail.cli.common import CliError
+from railmdo.mdo.rail.cli.common import CliError, check_backend
 from railmdo.mdo.rail.studyfile import StudyFileError
 from railmdo.mdo.store import StoreError
 from railmdo.vehiclemodels.curving import CurvingAnalysisError
@@ -77,6 +77,9 @@ def _parser() -> argparse.ArgumentParser:
         description=__doc__.split("\n")[0],
         epilog="SI units; speeds in m/s unless an option says km/h.",
     )
+    from railmdo import __version__
+
+    parser.add_argument("--version", action="version", version=f"railmdo {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for module in COMMANDS:
         module.add_parser(sub)
@@ -87,6 +90,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``railmdo`` console script."""
     args = _parser().parse_args(argv)
     try:
+        check_backend(args)  # the backend named and able to do what the command needs
         code = args.run(args)
         sys.stdout.flush()  # inside the try: a reader that left shows up here at the latest
         return code

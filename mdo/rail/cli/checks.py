@@ -21,27 +21,22 @@ from railmdo.mdo.rail.cli.common import (
     add_vehicle_options,
     vehicle_from_args,
 )
+from railmdo.vehiclemodels.port import Capability
 from railmdo.vehiclemodels.vehicle import PRESETS
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("inertia", help="Pinocchio cross-check of a backend's mass matrix")
     add_vehicle_options(p)
-    add_backend_option(p)
+    add_backend_option(p, capability=Capability.MASS_MATRIX)
     p.add_argument("--json", action="store_true", help="print a machine-readable result")
     p.set_defaults(run=run_inertia)
     p = sub.add_parser(
         "check", help="conformance suite of a backend, inertia and eigenvalue cross-checks"
     )
     add_vehicle_options(p)
-    from railmdo.adapters import available_backends
-
-    p.add_argument(
-        "--backend",
-        default=None,
-        choices=available_backends(),
-        help="multibody backend (default exudyn; with a study file: the study's "
-        "[execution] backend)",
+    add_backend_option(
+        p, default=None, default_text="exudyn; with a study file: the study's [execution] backend"
     )
     p.add_argument(
         "study", nargs="?", default=None, help="a study file to validate (and its nominal design)"
@@ -151,18 +146,9 @@ def _duration(seconds: float) -> str:
 
 
 def budget(study) -> int:
-    """Designs a study evaluates at most: every individual of every generation (and the
-    initial population) of every global run, plus each SQP polish's iterations times its
-    finite-difference stencil; the store makes a repeated design free, so this bounds it."""
-    o = study.config.optimizer
-    nvars = len(study.design_space.names)
-    total = 0
-    for spec in study.plan():
-        if spec.kind == "polish":
-            total += (o.polish_iterations + 1) * (nvars + 1)
-        else:
-            total += o.islands * o.population * (o.generations + 1)
-    return total + 1  # the nominal design
+    """Designs a study evaluates at most: every run's budget (``RailStudy.run_budget``) plus
+    the nominal design; the store makes a repeated design free, so this bounds it."""
+    return sum(study.run_budget(spec) for spec in study.plan()) + 1
 
 
 def check_study(args: argparse.Namespace) -> int:

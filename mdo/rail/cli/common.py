@@ -34,16 +34,75 @@ def add_vehicle_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_backend_option(p: argparse.ArgumentParser, default: str = "exudyn") -> None:
-    """``--backend NAME``: any registered backend (built-in or entry point)."""
-    from railmdo.adapters import available_backends
+def backends_offering(capability=None) -> list[str]:
+    """The registered backends that load and declare ``capability`` (every registered one
+    for None). Loading imports each backend's engine: only for ``--help`` and errors."""
+    from railmdo.adapters import available_backends, load_backend
 
+    if capability is None:
+        return available_backends()
+    names = []
+    for name in available_backends():
+        try:
+            backend, _ = load_backend(name)
+        except Exception:  # noqa: BLE001 - a backend that cannot load offers nothing here
+            continue
+        if capability in getattr(backend, "capabilities", ()):
+            names.append(name)
+    return names
+
+
+class _BackendOption(argparse.Action):
+    """``--backend NAME`` whose help lists, when shown, the backends offering what the command
+    needs (filled lazily: building the parser imports no engine)."""
+
+    def __init__(self, option_strings, dest, capability=None, default_text="exudyn", **kwargs):
+        self.capability, self.default_text = capability, default_text
+        super().__init__(option_strings, dest, metavar="NAME", **kwargs)
+
+    @property
+    def help(self) -> str:
+        needs = "" if self.capability is None else f" offering {self.capability.value}"
+        names = ", ".join(backends_offering(self.capability)) or "none installed"
+        return f"multibody backend{needs}: {names} (default {self.default_text})"
+
+    @help.setter
+    def help(self, value) -> None:  # argparse's __init__ sets it; the property computes it
+        pass
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+
+
+def add_backend_option(
+    p: argparse.ArgumentParser, default: str | None = "exudyn", capability=None, **kwargs
+) -> None:
+    """``--backend NAME``: a registered backend (built-in or entry point). ``capability``: what
+    the command needs; the help lists the backends offering it, and :func:`check_backend`
+    (called by ``main`` before the command runs) refuses another in one line naming them."""
     p.add_argument(
-        "--backend",
-        default=default,
-        choices=available_backends(),
-        help=f"multibody backend (default {default})",
+        "--backend", action=_BackendOption, default=default, capability=capability, **kwargs
     )
+    p.set_defaults(backend_capability=capability)
+
+
+def check_backend(args: argparse.Namespace) -> None:
+    """Before a command runs: its ``--backend`` is registered and offers what it needs
+    (``UnknownBackendError``, ``BackendLoadError`` or ``CapabilityError``, one line each)."""
+    name = getattr(args, "backend", None)
+    if name is None or not hasattr(args, "backend_capability"):
+        return
+    from railmdo.adapters import get_backend
+    from railmdo.vehiclemodels.port import CapabilityError, require
+
+    backend = get_backend(name)
+    if args.backend_capability is None:
+        return
+    try:
+        require(backend, args.backend_capability)
+    except CapabilityError as exc:
+        offering = ", ".join(backends_offering(args.backend_capability)) or "none installed"
+        raise CapabilityError(f"{exc}; backends offering it: {offering}") from None
 
 
 def vehicle_from_args(args: argparse.Namespace) -> Vehicle:

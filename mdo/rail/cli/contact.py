@@ -29,8 +29,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "contact", help="wheel-rail contact geometry and EN 15302 equivalent conicity"
     )
-    p.add_argument("--wheel", default="S1002", help="S1002 or a wheel profile CSV (mm)")
-    p.add_argument("--rail", default="60E1", help="60E1 or a rail profile CSV (mm)")
+    p.add_argument(
+        "--wheel", default="S1002", help="S1002 or a wheel profile CSV (mm; default S1002)"
+    )
+    p.add_argument("--rail", default="60E1", help="60E1 or a rail profile CSV (mm; default 60E1)")
     p.add_argument(
         "--inclination", default="1:40", help="rail inclination, 1:N or a number (default 1:40)"
     )
@@ -42,9 +44,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--wheel-radius", type=float, default=0.46, help="nominal rolling radius, m (default 0.46)"
     )
     p.add_argument(
-        "--smoothing", type=float, default=0.01, help="CSV profiles: spline RMS residual, mm"
+        "--smoothing",
+        type=float,
+        default=0.01,
+        help="CSV profiles: spline RMS residual, mm (default 0.01)",
     )
-    p.add_argument("--plot", type=Path, default=None, help="PNG file: profiles, delta_r, angles")
+    p.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        help="PNG file: profiles, delta_r, angles (default: none)",
+    )
     p.add_argument(
         "--table",
         type=Path,

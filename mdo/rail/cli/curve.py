@@ -16,6 +16,7 @@ from railmdo.mdo.rail.cli.common import (
     write_output,
 )
 from railmdo.vehiclemodels.curving_model import CurvingInputError
+from railmdo.vehiclemodels.port import Capability
 from railmdo.vehiclemodels.stability import KMH_PER_MS
 from railmdo.vehiclemodels.track import CurveCase, TrackInputError
 
@@ -44,17 +45,37 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     add_vehicle_options(cu)
     d = CurveCase()
-    cu.add_argument("--radius", type=float, default=d.radius, help="curve radius, m (>= 100)")
-    cu.add_argument("--cant", type=float, default=d.cant, help="cant, m (0 to 0.2)")
-    cu.add_argument("--tangent", type=float, default=d.tangent, help="tangent length, m")
-    cu.add_argument("--transition", type=float, default=d.transition, help="clothoid length, m")
     cu.add_argument(
-        "--curve-length", type=float, default=d.curve_length, help="length of the full curve, m"
+        "--radius",
+        type=float,
+        default=d.radius,
+        help=f"curve radius, m (>= 100; default {d.radius:g})",
+    )
+    cu.add_argument(
+        "--cant", type=float, default=d.cant, help=f"cant, m (0 to 0.2; default {d.cant:g})"
+    )
+    cu.add_argument(
+        "--tangent",
+        type=float,
+        default=d.tangent,
+        help=f"tangent length, m (default {d.tangent:g})",
+    )
+    cu.add_argument(
+        "--transition",
+        type=float,
+        default=d.transition,
+        help=f"clothoid length, m (default {d.transition:g})",
+    )
+    cu.add_argument(
+        "--curve-length",
+        type=float,
+        default=d.curve_length,
+        help=f"length of the full curve, m (default {d.curve_length:g})",
     )
     speed = cu.add_mutually_exclusive_group()
     speed.add_argument("--speed", type=float, default=None, help="speed, m/s (5-100; default 25)")
-    speed.add_argument("--speed-kmh", type=float, default=None, help="speed, km/h")
-    add_backend_option(cu)
+    speed.add_argument("--speed-kmh", type=float, default=None, help="speed, km/h (default 90)")
+    add_backend_option(cu, capability=Capability.CURVING)
     cu.add_argument(
         "--nominal",
         default=None,
@@ -67,7 +88,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=Path,
         default=None,
         help="file for the histories, its suffix giving the format (PNG when it has none; "
-        "curve.png inside a folder)",
+        "curve.png inside a folder; default: none)",
     )
     cu.set_defaults(run=run)
 

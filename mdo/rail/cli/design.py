@@ -27,7 +27,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="best (the only run's best), best:LABEL (e.g. best:w1-1-2) or a design hash "
         "prefix of at least 6 characters (default best)",
     )
-    ex.add_argument("--out", type=Path, required=True, help="vehicle file (TOML) to write")
+    ex.add_argument(
+        "--out", type=Path, required=True, help="vehicle file (TOML) to write (required)"
+    )
     ex.add_argument(
         "--base",
         choices=PRESETS,

@@ -17,6 +17,7 @@ from railmdo.mdo.rail.cli.common import (
 )
 from railmdo.vehiclemodels.comfort import VERTICAL_WEIGHTINGS
 from railmdo.vehiclemodels.irregularity import TRACK_NAMES
+from railmdo.vehiclemodels.port import Capability
 from railmdo.vehiclemodels.ride import KMH_PER_MS, RideInputError, RideOptions, option_range
 
 #: Command-line option of each RideOptions field the command sets.
@@ -44,7 +45,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=None,
         help=f"running speed in m/s ({option_range('speed')}; default 40)",
     )
-    speed.add_argument("--speed-kmh", type=float, default=None, help="running speed in km/h")
+    speed.add_argument(
+        "--speed-kmh", type=float, default=None, help="running speed in km/h (default 144)"
+    )
     p.add_argument(
         "--track",
         default=RideOptions.track,
@@ -63,14 +66,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=RideOptions.bending_frequency_hz,
         help="first free-free vertical bending frequency of the car body in Hz (default 8)",
     )
-    add_backend_option(p)
+    add_backend_option(p, capability=Capability.VERTICAL)
     p.add_argument("--json", action="store_true", help="print a machine-readable result")
     p.add_argument(
         "--plot",
         type=Path,
         default=None,
         help="write the ride figure here, its suffix giving the format (PNG when it has none; "
-        "ride.png inside a folder)",
+        "ride.png inside a folder; default: none)",
     )
     p.set_defaults(run=run)
 

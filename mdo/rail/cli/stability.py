@@ -15,6 +15,7 @@ from railmdo.mdo.rail.cli.common import (
     writable_file,
     write_output,
 )
+from railmdo.vehiclemodels.port import Capability
 from railmdo.vehiclemodels.stability import (
     KMH_PER_MS,
     StabilityInputError,
@@ -38,7 +39,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="speed range in m/s (default 5 150)",
     )
     speed.add_argument(
-        "--speed-range-kmh", nargs=2, type=float, metavar=("MIN", "MAX"), help="speed range in km/h"
+        "--speed-range-kmh",
+        nargs=2,
+        type=float,
+        metavar=("MIN", "MAX"),
+        help="speed range in km/h (default 18 540, i.e. 5 150 m/s)",
     )
     st.add_argument(
         "--n-speeds",
@@ -55,18 +60,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         f"{StabilityOptions.speed_tolerance:g}); a model whose round-off cannot settle V_c to it "
         "is reported as indeterminate",
     )
-    add_backend_option(st)
+    add_backend_option(st, capability=Capability.LATERAL)
     st.add_argument("--json", action="store_true", help="print a machine-readable result")
     plot = st.add_mutually_exclusive_group()
     plot.add_argument(
         "--plot",
-        default=Path("stability.png"),
+        default=None,
         type=Path,
-        help="file for the root locus / damping plot, its suffix giving the format (PNG when it "
-        "has none; stability.png inside a folder); default: stability.png in the current folder",
+        help="write the root locus / damping plot here, its suffix giving the format (PNG when "
+        "it has none; stability.png inside a folder; default: none). The line 'plot: FILE' "
+        "names it, and says when it replaced an existing file",
     )
-    plot.add_argument("--no-plot", action="store_true", help="write no plot")
-    st.add_argument("--csv", type=Path, default=None, help="write the root-locus table as CSV")
+    # the old default wrote stability.png unasked; scripts written for it may still say so
+    plot.add_argument("--no-plot", action="store_true", help=argparse.SUPPRESS)
+    st.add_argument(
+        "--csv", type=Path, default=None, help="write the root-locus table as CSV (default: none)"
+    )
     st.set_defaults(run=run)
 
 
@@ -103,7 +112,8 @@ def run(args: argparse.Namespace) -> int:
 
     options = _options(args)
     # every output is checked before the computation: nothing computed is lost to a bad path
-    plot_path = None if args.no_plot else plot_file("--plot", args.plot, DEFAULT_PLOT_NAME)
+    plot_path = None if args.plot is None else plot_file("--plot", args.plot, DEFAULT_PLOT_NAME)
+    replaces = plot_path is not None and plot_path.exists()
     csv_path = None if args.csv is None else writable_file("--csv", args.csv)
     vehicle = vehicle_from_args(args)  # validated before any model is built
     result = critical_speed(vehicle, get_backend(args.backend), options)
@@ -118,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
     if plot_path is not None:
         write_output("--plot", plot_path, result.plot)
         if not args.json:
-            print(f"plot: {plot_path}")
+            print(f"plot: {plot_path}" + (" (replaced the existing file)" if replaces else ""))
     if csv_path is not None:
         write_output("--csv", csv_path, result.to_csv)
         if not args.json:

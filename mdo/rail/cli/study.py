@@ -41,6 +41,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="run folder to create (default: railmdo-runs/<name>-<UTC time>); "
         "an existing non-empty folder is refused",
     )
+    _json_option(p)
     p.set_defaults(run=run)
 
     p = sub.add_parser("init", help="print an annotated study file (railmdo init > study.toml)")
@@ -59,6 +60,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("resume", help="continue an interrupted run folder")
     p.add_argument("folder", type=Path, help="the run folder")
     _execution_options(p)
+    _json_option(p)
     p.set_defaults(run=resume)
 
     p = sub.add_parser("report", help="re-write a run folder's report (no recomputation)")
@@ -69,9 +71,51 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=[],
         metavar="NU1,NU2,NU3",
         help="also re-score the stored designs with this weight set of eq. 17 "
-        "(nu1 curving, nu2 ride, nu3 stability; repeatable)",
+        "(nu1 curving, nu2 ride, nu3 stability; repeatable; default: the study's weight sets only)",
     )
+    _json_option(p)
     p.set_defaults(run=report)
+
+
+def _json_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print the result as JSON on stdout (run folder, report, each run's best design "
+        "and criteria); progress stays on stderr",
+    )
+
+
+def runs_json(folder: Path, study, report_path: Path, extra_weights=()) -> dict:
+    """What ``--json`` prints: the run folder, its report and plots, and per finished run its
+    best design (physical values), criteria, utility and counts."""
+    from railmdo.mdo.rail.disciplines import UNITS
+    from railmdo.mdo.rail.rail_study import load_results
+    from railmdo.mdo.rail.report import best_evaluations
+
+    results = {label: r for label, (_, r) in load_results(folder).items()}
+    best = best_evaluations(study, results)
+    runs = {}
+    for label, r in results.items():
+        final = best.get(label, r.best)  # a weight set's: after its polish
+        runs[label] = {
+            "optimizer": r.optimizer,
+            "best_utility": r.best_utility,
+            "best_design_hash": r.best.design_hash,
+            "best_criteria": {k: (r.best.outputs or {}).get(k) for k in r.criteria},
+            "best_design": dict(r.best.design),
+            "final_design_hash": final.design_hash,  # the design report.md names as the best
+            "designs": len(r.evaluations),
+            "computed": r.computed,
+        }
+    return {
+        "run_folder": str(folder),
+        "report": str(report_path),
+        "plots": sorted(str(p) for p in (folder / "plots").glob("*.png")),
+        "units": {k: UNITS[k] for k in study.config.criteria() if k in UNITS},
+        "runs": runs,
+        "extra_weights": [list(w) for w in extra_weights],
+    }
 
 
 def _execution_options(p: argparse.ArgumentParser) -> None:
@@ -84,7 +128,8 @@ def _execution_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--scheduler",
         default=None,
-        help="Dask scheduler tcp://HOST:PORT or local:N (needs railmdo[dask])",
+        help="Dask scheduler tcp://HOST:PORT or local:N (needs railmdo[dask]; default: the study "
+        "file's [execution] scheduler, else the local pool)",
     )
     p.add_argument(
         "--timeout",
@@ -154,7 +199,7 @@ def _claim_new(study, out: Path | None):
         raise CliError(f"{shown}: {exc.reason}{hint}") from None
 
 
-def _execute(study, folder: Path, resume_run: bool) -> int:
+def _execute(study, folder: Path, resume_run: bool, as_json: bool = False) -> int:
     from railmdo.mdo.rail.progress import StudyInterrupted
     from railmdo.mdo.rail.report import compute_details, report_designs, save_details, write_report
 
@@ -193,6 +238,11 @@ def _execute(study, folder: Path, resume_run: bool) -> int:
     details = compute_details(study, report_designs(study, results))
     save_details(folder, details)
     path = write_report(folder, study, details=details)
+    if as_json:
+        import json
+
+        print(json.dumps(runs_json(folder, study, path), indent=2, allow_nan=True))
+        return 0
     for label, r in results.items():
         print(f"[{label}] {r.summary()}")
     print(f"run folder: {folder}\nreport: {path}")
@@ -227,7 +277,7 @@ def run(args: argparse.Namespace) -> int:
                 if study.created:
                     shutil.rmtree(folder, ignore_errors=True)
                 raise
-            return _execute(study, folder, False)
+            return _execute(study, folder, False, args.json)
     finally:
         study.close()
 
@@ -268,7 +318,7 @@ def resume(args: argparse.Namespace) -> int:
         timeout=args.timeout,
     )
     with study.claim():  # refused while another study runs in this folder
-        return _execute(study, args.folder, True)
+        return _execute(study, args.folder, True, args.json)
 
 
 def _weights(text: str, study=None) -> tuple[float, float, float]:
@@ -309,6 +359,11 @@ def report(args: argparse.Namespace) -> int:
     if not (args.folder / "results").is_dir():
         raise CliError(f"{args.folder}: no finished run yet; `{_resume_hint(args.folder)}`")
     path = write_report(args.folder, study, weights)
+    if args.json:
+        import json
+
+        print(json.dumps(runs_json(args.folder, study, path, weights), indent=2, allow_nan=True))
+        return 0
     print(f"report: {path}")
     return 0
 

@@ -34,7 +34,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=Path,
         default=None,
         metavar="DIR",
-        help="also write DIR/validation.md and one PNG figure per family (DIR is created)",
+        help="also write DIR/validation.md and one PNG figure per family (DIR is created; "
+        "default: none)",
     )
     va.add_argument("--json", action="store_true", help="print a machine-readable result")
     va.add_argument("--all", action="store_true", help="include the cases flagged slow")

@@ -87,9 +87,27 @@ def reference(tmp_path_factory):
     """An uninterrupted run of the small study (shared by the tests of this module)."""
     cwd = tmp_path_factory.mktemp("study")
     (cwd / "small.toml").write_text(STUDY)
-    out = railmdo("run", "small.toml", "--out", "ref", cwd=cwd)
+    out = railmdo("run", "small.toml", "--out", "ref", "--json", cwd=cwd)
     assert out.returncode == 0, out.stderr
     return cwd, out
+
+
+def test_run_json_gives_the_folder_and_each_runs_best(reference):
+    import json
+
+    cwd, out = reference
+    data = json.loads(out.stdout)  # stdout is the JSON alone: progress went to stderr
+    assert data["run_folder"] == "ref" and data["report"] == str(Path("ref") / "report.md")
+    assert set(data["runs"]) == {"w1-1-1", "w1-1-2", "w1-1-4"}
+    stored = {label: r for label, (_, r) in load_results(cwd / "ref").items()}
+    for label, run in data["runs"].items():
+        assert run["best_design_hash"] == stored[label].best.design_hash
+        assert (
+            run["best_criteria"]["critical_speed"] == stored[label].best.outputs["critical_speed"]
+        )
+        assert set(run["best_design"]) == {"k1x", "k1y", "k2y", "c2y", "m_bogie"}
+    assert data["units"] == {"critical_speed": "m/s"}
+    assert str(Path("ref") / "plots" / "convergence.png") in data["plots"]
 
 
 def test_run_writes_a_complete_run_folder(reference):
@@ -118,6 +136,9 @@ def test_run_writes_a_complete_run_folder(reference):
     assert res["w1-1-2"][1] == res["w1-1-1"][1] == res["w1-1-4"][1]
     assert "| w1-1-2 | weights |" in report and "(100 %) |" in report
     assert "generation 4/4" in out.stderr and "store hits" in out.stderr
+    assert "run 1/3 w1-1-1: generation 1/4" in out.stderr  # run i of N
+    assert "run 3/3 w1-1-4: generation 4/4" in out.stderr
+    assert re.search(r"run 2/3 w1-1-2: generation 2/4 .* study eta \d", out.stderr)
 
 
 def test_sigkill_then_resume_ends_identical(reference):
@@ -172,6 +193,12 @@ def test_report_rescores_other_weights_without_computing(reference):
     report = (cwd / "ref" / "report.md").read_text()
     assert "## Other weight sets" in report and "nu = [0.0, 0.0, 3.0]" in report
     assert rows(cwd / "ref") == before
+    as_json = railmdo("report", "ref", "--weights", "0,0,3", "--json", cwd=cwd)
+    assert as_json.returncode == 0, as_json.stderr
+    import json
+
+    data = json.loads(as_json.stdout)
+    assert data["extra_weights"] == [[0.0, 0.0, 3.0]] and set(data["runs"]) >= {"w1-1-1"}
     bad = railmdo("report", "ref", "--weights", "1,2", cwd=cwd)
     assert bad.returncode == 2 and "--weights 1,2" in bad.stderr
 
