@@ -334,6 +334,7 @@ def conformance_report(
     reference: Backend | None = None,
     vehicles: dict[str, Vehicle] | None = None,
     thorough: bool = False,
+    progress: Callable[[str], None] | None = None,
 ) -> ConformanceReport:
     """Run the whole suite on ``backend`` (an object, or a registered name to load); never
     raises for anything the backend does: every failure is a finding.
@@ -346,6 +347,8 @@ def conformance_report(
     vehicles : name -> vehicle; :func:`conformance_vehicles` by default.
     thorough : add random designs over the design box, and run curving on every vehicle at
         every speed of :data:`railmdo.adapters.conformance.curving.SPEEDS` (minutes).
+    progress : called with a short text (``"curving on manchester @ 25 m/s (7/12)"``) before
+        each check runs, for a command line that would otherwise be silent for minutes.
     """
     from railmdo.adapters import BackendError, load_backend
     from railmdo.adapters.checked import unwrap
@@ -407,7 +410,9 @@ def conformance_report(
                 runs = module.cases(vehicles, thorough)
             else:
                 runs = [(vehicle_name, v, {}) for vehicle_name, v in vehicles.items()]
-            for run_label, vehicle, kwargs in runs:
+            for k, (run_label, vehicle, kwargs) in enumerate(runs, start=1):
+                if progress is not None:
+                    progress(f"{cap.value} on {run_label} ({k}/{len(runs)})")
                 try:
                     messages = module.check(backend, reference, vehicle, **kwargs)
                 except CapabilityError as exc:

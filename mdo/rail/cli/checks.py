@@ -101,41 +101,105 @@ def run_check(args: argparse.Namespace) -> int:
     vehicles = conformance_vehicles(args.thorough)
     if args.vehicle not in PRESETS or args.conicity is not None:
         vehicles[f"given ({vehicle.name})"] = vehicle
-    report = conformance_report(args.backend, vehicles=vehicles, thorough=args.thorough)
-    out: dict = {"conformance": report.to_json_dict()}
+    say = _progress_lines()
+    yardstick = _yardstick(args.backend, say)
+    out: dict = {"yardstick": yardstick}
     lines = []
-    ok = report.ok
-    if report.ok:  # the backend loads and is well-formed: the cross-checks on this vehicle
+    if yardstick is None:
+        report = None
+        ok = True
+        lines.append(f"conformance: skipped ({SELF_CHECK})")
+        out["conformance"] = {"skipped": SELF_CHECK}
+    else:
+        say(f"conformance suite on {args.backend!r} against {yardstick!r}")
+        report = conformance_report(
+            args.backend,
+            reference=None if yardstick == "reference" else get_backend(yardstick),
+            vehicles=vehicles,
+            thorough=args.thorough,
+            progress=say,
+        )
+        out["conformance"] = report.to_json_dict()
+        ok = report.ok
+    if report is None or report.ok:  # the backend loads and is well-formed: this vehicle
         backend = get_backend(args.backend)
         if Capability.MASS_MATRIX in backend.capabilities:
+            say("inertia: Pinocchio against the backend's mass matrix")
             out["inertia"], text, passed = _inertia(vehicle, backend)
             lines.append(text)
             ok = ok and passed
-        if Capability.LATERAL in backend.capabilities:
-            agreement = backend_agreement(vehicle, args.backend)
+        if yardstick is not None and Capability.LATERAL in backend.capabilities:
+            say(f"lateral eigenvalues against {yardstick!r} on {vehicle.name!r}")
+            agreement = backend_agreement(vehicle, args.backend, yardstick)
             out["backends"] = agreement
             ok = ok and agreement["passed"]
             lines.append(
-                f"lateral eigenvalues, {args.backend} vs reference on {vehicle.name!r}: max "
+                f"lateral eigenvalues, {args.backend} vs {yardstick} on {vehicle.name!r}: max "
                 f"relative difference {agreement['max_relative_difference']:.2e} (tolerance "
                 f"{agreement['tolerance']:g}) -> {'ok' if agreement['passed'] else 'FAILED'}"
             )
-        if Capability.VERTICAL in backend.capabilities:
+        if yardstick is not None and Capability.VERTICAL in backend.capabilities:
             from railmdo.adapters.conformance.vertical import ride_agreement
 
-            ride = ride_agreement(vehicle, args.backend)
+            say(f"ride model modes against {yardstick!r} on {vehicle.name!r}")
+            ride = ride_agreement(vehicle, args.backend, yardstick)
             out["ride_backends"] = ride
             ok = ok and ride["passed"]
             lines.append(
-                f"ride model modes, {args.backend} vs reference on {vehicle.name!r}: max relative"
-                f" difference {ride['max_relative_mode_difference']:.2e} (tolerance "
+                f"ride model modes, {args.backend} vs {yardstick} on {vehicle.name!r}: max "
+                f"relative difference {ride['max_relative_mode_difference']:.2e} (tolerance "
                 f"{ride['tolerance']:g}) -> "
                 + ("ok" if ride["passed"] else "FAILED: " + "; ".join(ride["problems"]))
             )
-    lines.append(report.format())
+    if report is not None:
+        lines.append(report.format())
     out["passed"] = ok
     print(json.dumps(out, indent=2) if args.json else "\n\n".join(lines))
     return 0 if ok else 1
+
+
+#: Why ``railmdo check --backend reference`` has nothing to compare with when Exudyn is missing.
+SELF_CHECK = (
+    "the reference backend is the suite's yardstick, and no other backend that offers its "
+    "capabilities (exudyn) loads here to compare it with; comparing it with itself proves "
+    "nothing"
+)
+
+
+def _yardstick(name: str, say) -> str | None:
+    """What backend ``name`` is compared with: the reference backend, or for the reference
+    itself Exudyn (when it loads and offers every capability of the reference), else None."""
+    if name != "reference":
+        return "reference"
+    from railmdo.adapters import BackendError, get_backend
+
+    try:
+        exudyn, reference = get_backend("exudyn"), get_backend("reference")
+    except BackendError as exc:
+        say(f"exudyn cannot be loaded ({exc})")
+        return None
+    if not reference.capabilities <= exudyn.capabilities:
+        return None
+    say("the reference backend is the suite's own yardstick: comparing it with exudyn instead")
+    return "exudyn"
+
+
+def _progress_lines():
+    """A function writing ``railmdo check: TEXT (elapsed)`` lines to stderr, so that a check
+    that takes minutes says what it is doing (stdout keeps the report, or the JSON)."""
+    import sys
+    import time
+
+    start = time.monotonic()
+
+    def say(text: str) -> None:
+        print(
+            f"railmdo check: {text} [{_duration(time.monotonic() - start)}]",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    return say
 
 
 def _duration(seconds: float) -> str:
@@ -173,16 +237,21 @@ def check_study(args: argparse.Namespace) -> int:
         study.close()
     vehicle = study.vehicle
     backend = get_backend(config.execution.backend)
+    say = _progress_lines()
     inertia = None
     if Capability.MASS_MATRIX in backend.capabilities:
+        say("inertia: Pinocchio against the backend's mass matrix")
         inertia = inertia_report(vehicle, backend=backend)
     disciplines = study.disciplines()
     form = Formulation("check", tuple(disciplines))
     nominal = {v.name: v.nominal for v in study.variables()}
     tasks = [Task(i, form.task_inputs(i, nominal)) for i in range(len(disciplines))]
+    names = ", ".join(d.name for d in disciplines)
+    say(f"the nominal design ({names}) in a worker process, timeout {study.timeout:g} s each")
     with ProcessPoolEvaluator(form, 1, timeout=study.timeout) as pool:  # a hard time limit
         results = dict(r for batch in pool.run(tasks) for r in batch)
         if all(r.ok for r in results.values()):  # again: the cost without the set-up
+            say("the nominal design again: its cost without the worker's set-up")
             again = dict(r for batch in pool.run(tasks) for r in batch)
             per_design = sum(r.wall_time for r in again.values())
         else:
@@ -237,8 +306,18 @@ def check_study(args: argparse.Namespace) -> int:
         else f"on one worker, shared among the workers of {study.scheduler}"
     )
     print(
-        f"budget: at most {designs} designs (the store evaluates each once); at the nominal "
-        f"design's {per_design:.3g} s each (measured once its worker is set up), at most "
-        f"about {_duration(seconds)} {where}"
+        f"budget: at most {designs} designs (the store evaluates each once: "
+        f"{_budget_parts(study)} + the nominal); at the nominal design's {per_design:.3g} s "
+        f"each (measured once its worker is set up), at most about {_duration(seconds)} {where}"
     )
     return 0 if ok else 1
+
+
+def _budget_parts(study) -> str:
+    """``3 runs (ga) x 440 + 3 runs (polish) x 90``: the budget by kind of run."""
+    from collections import Counter
+
+    parts = Counter((spec.kind, study.run_budget(spec)) for spec in study.plan())
+    return " + ".join(
+        f"{n} run{'s' if n > 1 else ''} ({kind}) x {size}" for (kind, size), n in parts.items()
+    )

@@ -13,6 +13,12 @@ from railmdo.mdo.rail.cli.common import (
 )
 from railmdo.mdo.rail.validation.catalogue import ORDER
 
+#: The terminal table (100 columns): case (without its family, which heads its group), then
+#: these columns cut with "~" at their widths; source and quantity, and every value whole, are
+#: in --json and --out's validation.md.
+TERMINAL_COLUMNS = (("expected", 15), ("got", 15), ("tolerance", 10), ("result", 6))
+CASE_WIDTH, TIME_WIDTH, LINE_WIDTH = 34, 6, 100
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     va = sub.add_parser(
@@ -63,8 +69,45 @@ def run(args: argparse.Namespace) -> int:
         out["report"] = None if report is None else str(report)
         print(json.dumps(out, indent=2))
     else:
-        print(result.summary(), flush=True)  # the result first: a failing write loses nothing
+        print(terminal_table(result), flush=True)  # the result first: a failing write loses nothing
         if args.out is not None:
             write_output("--out", args.out, result.write_report)
             print(f"report: {args.out / 'validation.md'}")
     return 0 if result.ok else 1
+
+
+def _cut(text: str, width: int) -> str:
+    return text if len(text) <= width else text[: width - 1] + "~"
+
+
+def terminal_table(result) -> str:
+    """The validation table in at most :data:`LINE_WIDTH` columns: one group per family, a
+    case id longer than its column on a line of its own (ids are never cut), then the
+    reasons of the cases not passed, the notes and the count line, wrapped."""
+    import textwrap
+
+    head = "  " + "case".ljust(CASE_WIDTH)
+    head += "".join("  " + name.ljust(w) for name, w in TERMINAL_COLUMNS)
+    head += "  " + "time_s".rjust(TIME_WIDTH)
+    lines: list[str] = []
+    family = None
+    for r, row in zip(result.rows, result.table(), strict=True):
+        fam, _, rest = row["case"].partition(".")
+        if fam != family:
+            family = fam
+            lines += ["" if lines else None, f"{fam}", head] if lines else [fam, head]
+        cells = "".join("  " + _cut(str(row[name]), w).ljust(w) for name, w in TERMINAL_COLUMNS)
+        cells += "  " + f"{r.time_s:.2f}".rjust(TIME_WIDTH)
+        case = rest or row["case"]
+        if len(case) > CASE_WIDTH:
+            lines += [f"  {case}", "  " + " " * CASE_WIDTH + cells]
+        else:
+            lines.append("  " + case.ljust(CASE_WIDTH) + cells)
+    wrap = textwrap.TextWrapper(LINE_WIDTH, subsequent_indent="    ", break_on_hyphens=False)
+    for r in result.rows:
+        if r.status != "pass" and r.detail:
+            lines += wrap.wrap(f"{r.status} {r.case.id}: {r.detail}")
+    for note in result.notes:
+        lines += wrap.wrap(note)
+    lines += wrap.wrap(result.summary().splitlines()[-1])  # the count line
+    return "\n".join(x.rstrip() for x in lines if x is not None)

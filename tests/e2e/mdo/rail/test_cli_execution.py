@@ -111,6 +111,9 @@ def test_check_takes_the_backend_option_and_prints_the_budget(tmp_path):
     assert "backend reference" in out.stdout
     # 3 weight sets x 1 island x 4 x (2 generations + the initial one) + the nominal design
     assert "budget: at most 37 designs" in out.stdout
+    assert "3 runs (weights) x 12 + the nominal" in out.stdout  # the budget by run
+    # the silent steps say what they do, on stderr (stdout keeps the report)
+    assert "railmdo check: the nominal design (stability) in a worker process" in out.stderr
 
 
 def test_values_the_models_refuse_are_refused_before_the_run_folder(tmp_path, capsys):

@@ -7,23 +7,28 @@ from cli_runner import railmdo
 from railmdo.mdo.rail.validation import cases
 
 
+def shown_cases(stdout: str) -> set[str]:
+    """The case ids of the printed table: a family's name heads its group, each case line
+    (indented) starts with the id's rest; a long id stands alone above its values."""
+    ids, family = set(), None
+    for line in stdout.splitlines():
+        if line and not line.startswith(" ") and line.split()[0].isidentifier():
+            family = line.split()[0]
+        elif line.startswith("  ") and not line.startswith("   ") and family:
+            first = line.split()[0]
+            if first != "case":
+                ids.add(f"{family}.{first}")
+    return ids
+
+
 @pytest.mark.slow  # the whole catalogue again (tests/validation runs its cases)
 def test_validate_exudyn_prints_the_table_and_writes_the_report(tmp_path):
     out = railmdo("validate", "--out", str(tmp_path / "report"), cwd=tmp_path)
     assert out.returncode == 0, out.stdout + out.stderr
-    header = out.stdout.splitlines()[0].split()
-    assert header == [
-        "case",
-        "source",
-        "quantity",
-        "expected",
-        "got",
-        "tolerance",
-        "result",
-        "time_s",
-    ]
-    for case in cases():
-        assert f"\n{case.id} " in out.stdout, case.id
+    lines = out.stdout.splitlines()
+    assert lines[1].split() == ["case", "expected", "got", "tolerance", "result", "time_s"]
+    assert max(len(line) for line in lines) <= 100  # a terminal's width
+    assert shown_cases(out.stdout) == {c.id for c in cases()}
     slow = sum(c.slow for c in cases())  # skipped without --all
     assert "PASSED" in out.stdout
     assert f"0 failed, 0 errors, {slow} skipped (backend exudyn" in out.stdout
@@ -56,8 +61,8 @@ def test_validate_reference_json(tmp_path):
 def test_validate_only_runs_the_named_families(tmp_path):
     out = railmdo("validate", "--only", "contact,mdo", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
-    shown = {line.split()[0] for line in out.stdout.splitlines()[2:] if "." in line.split()[0]}
-    assert shown == {c.id for c in cases(["contact", "mdo"])}
+    assert shown_cases(out.stdout) == {c.id for c in cases(["contact", "mdo"])}
+    assert max(len(line) for line in out.stdout.splitlines()) <= 100  # was 214 wide
     assert "PASSED" in out.stdout
 
 
