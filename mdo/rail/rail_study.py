@@ -460,7 +460,8 @@ class RailStudy:
                                     f"from results/{spec.label}.json\n"
                                 )
                             continue
-                        self.results[spec.label] = self._run_one(spec, resume, (i, len(plan)))
+                        self._position = (i, len(plan))  # for the progress lines: run i/N
+                        self.results[spec.label] = self._run_one(spec, resume)
         finally:
             self.close()
         return self.results
@@ -469,7 +470,7 @@ class RailStudy:
         """Designs run ``spec`` asks for at most (the store computes each design once)."""
         return run_budget(self.config.optimizer, spec.kind, len(self.design_space.names))
 
-    def _run_one(self, spec: RunSpec, resume: bool, position=None) -> StudyResult:
+    def _run_one(self, spec: RunSpec, resume: bool) -> StudyResult:
         sink = None
         if self.progress is not None:
             sink = StudyProgress(
@@ -477,7 +478,7 @@ class RailStudy:
                 self.folder / STORE,
                 self.progress,
                 self.interrupt,
-                position,
+                getattr(self, "_position", None),
                 getattr(self, "_clock", None),
             )
         opt = self.optimizer()

@@ -310,3 +310,57 @@ def test_extraction_finds_blocks_and_commands(tmp_path):
     assert Snippet("d", 1, "command", "railmdo resume RUN_FOLDER").mark()[0] == "skip"
     assert Snippet("d", 1, "command", "railmdo run x [--timeout S]").mark() is None
     assert shutil.which("bash")
+
+
+INLINE = re.compile(r"(?<!`)`(railmdo [^`]+)`(?!`)")
+
+
+def inline_commands(path: Path) -> list[tuple[str, str]]:
+    """(document, command) of every ``railmdo ...`` code span in the prose (outside blocks)."""
+    text = FENCE.sub("", path.read_text()).replace("\n", " ")
+    return [(_doc_id(path), " ".join(m.group(1).split())) for m in INLINE.finditer(text)]
+
+
+def test_every_inline_command_parses():
+    """The commands written in the prose name options the command line has (parsed, not run:
+    the blocks above run the commands; these are the same commands in sentences)."""
+    import contextlib
+    import io
+    import shlex
+
+    from railmdo.mdo.rail.cli import COMMANDS, _parser
+
+    names = {a for m in COMMANDS for a in _command_names(m)}
+    parsed, failed = 0, []
+    for doc in DOCS:
+        for where, command in inline_commands(doc):
+            words = command.split()
+            if "..." in command or " / " in command or "/" in words[1]:
+                continue  # a list of commands or an elision, not one command
+            if words[1] not in names and not words[1].startswith("-"):
+                continue  # printed output ("railmdo check: ...") or prose
+            if len(words) == 2 and words[1] in names or words[-1].startswith("--"):
+                continue  # names a command (`railmdo resume`) or an option (`check --vehicle`)
+            if PLACEHOLDER.search(_without_options(command)):
+                continue
+            argv = shlex.split(_without_options(command))[1:]
+            argv = argv[: next((i for i, w in enumerate(argv) if w in (">", "|")), len(argv))]
+            sink = io.StringIO()
+            try:
+                with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+                    _parser().parse_args(argv)
+            except SystemExit as stop:
+                if stop.code != 0:  # --help and --version exit 0
+                    failed.append(f"{where}: `{command}`: {sink.getvalue().strip()[-300:]}")
+            parsed += 1
+    assert not failed, "\n".join(failed)
+    assert parsed >= 20  # the extraction finds the prose commands
+
+
+def _command_names(module) -> list[str]:
+    import argparse
+
+    parser = argparse.ArgumentParser()
+    module.add_parser(parser.add_subparsers())
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return list(sub.choices)
