@@ -23,13 +23,13 @@ tests/unit/adapters/test_backends_doc.py, and skipped here.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
 import subprocess
 import sys
 import textwrap
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -155,77 +155,104 @@ def _env() -> dict[str, str]:
     }
 
 
-def _run_command(s: Snippet, folder: Path, timeout: float) -> None:
-    command = _without_options(s.text)
-    cwd = ROOT if command.startswith("python benchmarks/") else folder  # clone-only scripts
-    if command.startswith("pip install . && "):
-        command = command.removeprefix("pip install . && ")  # installed already
-    out = subprocess.run(
-        ["bash", "-c", command],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=_env(),
-    )
-    assert out.returncode == 0, (
-        f"{s.doc}:{s.line}: `{s.text}` exits {out.returncode}\n"
-        f"stdout:\n{out.stdout[-3000:]}\nstderr:\n{out.stderr[-3000:]}"
-    )
+#: Runs one document's snippets in order in one interpreter (the same ``main`` the console
+#: script calls, without an interpreter start per command): python blocks exec'd in its
+#: namespace (``__name__ == "__main__"``; spawned workers import it as ``__mp_main__`` and skip
+#: the guarded parts), vehicle files loaded, ``railmdo ...`` lines through ``main``, any other
+#: line (``railmdo init > study.toml``, ``python ...``, ``openssl ...``) through bash.
+_DRIVER = """
+import contextlib as _contextlib
+import io as _io
+import json as _json
+import os as _os
+import shlex as _shlex
+import subprocess as _subprocess
+import sys as _sys
+import time as _time
+import traceback as _traceback
 
 
-_PY_HEAD = """import time as __time
-__blocks = {blocks!r}
+def _in_process(_command):
+    from railmdo.mdo.rail.cli import main
+
+    out, err = _io.StringIO(), _io.StringIO()
+    with _contextlib.redirect_stdout(out), _contextlib.redirect_stderr(err):
+        try:
+            code = main(_shlex.split(_command)[1:])
+        except SystemExit as stop:
+            code = stop.code if isinstance(stop.code, int) else (0 if stop.code is None else 2)
+        except BaseException:
+            _traceback.print_exc()
+            code = 1
+    return code, out.getvalue(), err.getvalue()
+
+
+def _run(_item):
+    kind, text, cwd = _item["kind"], _item["text"], _item["cwd"]
+    if kind == "python":
+        try:
+            exec(compile(text, _item["where"], "exec"), globals())
+            return 0, "", ""
+        except BaseException:
+            return 1, "", _traceback.format_exc()
+    if kind == "toml":
+        import railmdo
+
+        path = _os.path.join(cwd, "block_%s.toml" % _item["where"].rpartition(":")[2])
+        with open(path, "w") as f:
+            f.write(text)
+        try:
+            return 0, str(railmdo.load_vehicle(path).name), ""
+        except BaseException:
+            return 1, "", _traceback.format_exc()
+    if text.startswith("railmdo ") and not any(c in text for c in "<>|&;$`*"):
+        here = _os.getcwd()
+        _os.chdir(cwd)
+        try:
+            return _in_process(text)
+        finally:
+            _os.chdir(here)
+    done = _subprocess.run(["bash", "-c", text], cwd=cwd, capture_output=True, text=True)
+    return done.returncode, done.stdout, done.stderr
+
+
 if __name__ == "__main__":
-    for __name, __code in __blocks:
-        __start = __time.perf_counter()
-        exec(compile(__code, __name, "exec"), globals())
-        print(f"=== {{__name}}: {{__time.perf_counter() - __start:.1f}} s", flush=True)
+    _report = []
+    for _item in _json.loads(open(_sys.argv[1]).read()):
+        _start = _time.perf_counter()
+        _code, _out, _err = _run(_item)
+        _report.append(
+            dict(
+                where=_item["where"],
+                text=_item["text"],
+                code=_code,
+                stdout=_out[-3000:],
+                stderr=_err[-4000:],
+                seconds=_time.perf_counter() - _start,
+            )
+        )
+        with open(_sys.argv[2], "w") as _f:
+            _f.write(_json.dumps(_report))
 """
 
 
-def _run_python(blocks: list[Snippet], folder: Path, timeout: float) -> None:
-    """A document's python blocks, in order, in one interpreter: a script of the blocks, so
-    spawned worker processes import it as ``__mp_main__`` and skip the guarded parts."""
-    code = _PY_HEAD.format(blocks=[(f"{s.doc}:{s.line}", s.text) for s in blocks])
-    script = folder / "docs_blocks.py"
-    script.write_text(code)
-    out = subprocess.run(
-        [sys.executable, script.name],
-        cwd=folder,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=_env(),
-    )
-    print("\n".join(x for x in out.stdout.splitlines() if x.startswith("=== ")))
-    assert out.returncode == 0, (
-        f"python blocks of {blocks[0].doc} fail:\nstdout:\n{out.stdout[-3000:]}\n"
-        f"stderr:\n{out.stderr[-4000:]}"
-    )
-
-
-def _run_toml(s: Snippet, folder: Path) -> None:
-    path = folder / f"block_{s.line}.toml"
-    path.write_text(s.text)
-    out = subprocess.run(
-        [sys.executable, "-c", f"import railmdo; print(railmdo.load_vehicle({str(path)!r}))"],
-        cwd=folder,
-        capture_output=True,
-        text=True,
-        env=_env(),
-    )
-    assert out.returncode == 0, f"{s.doc}:{s.line}: the vehicle file fails:\n{out.stderr}"
+def _item(s: Snippet, folder: Path) -> dict:
+    """What the driver runs for one snippet: the command as printed, less its optional
+    ``[...]`` parts and comment, and a ``pip install . &&`` already done."""
+    text = s.text
+    cwd = folder
+    if s.kind == "command":
+        text = _without_options(text).removeprefix("pip install . && ")
+        if text.startswith("python benchmarks/"):
+            cwd = ROOT  # clone-only scripts
+    return {"where": f"{s.doc}:{s.line}", "kind": s.kind, "text": text, "cwd": str(cwd)}
 
 
 def run_document(doc: Path, folder: Path, slow: bool) -> list[str]:
     """Run a document's snippets in order in ``folder``: without ``slow``, those not marked;
-    with it, every one not skipped. Python blocks run together where the first one stands.
-    Returns the skip lines ("doc:line: reason")."""
-    items = snippets(doc)
-    skipped = []
-    runnable = []
-    for s in items:
+    with it, every one not skipped. Returns the skip lines ("doc:line: reason")."""
+    skipped, runnable = [], []
+    for s in snippets(doc):
         mark = s.mark()
         if s.kind == "text":
             continue
@@ -233,24 +260,31 @@ def run_document(doc: Path, folder: Path, slow: bool) -> list[str]:
             skipped.append(f"{s.doc}:{s.line}: {mark[0]}: {mark[1]}")
             continue
         runnable.append(s)
-    blocks = [s for s in runnable if s.kind == "python"]
-    failures = []
-    done_python = False
-    for s in runnable:
-        start = time.perf_counter()
-        try:
-            if s.kind == "python":
-                if done_python:
-                    continue
-                _run_python(blocks, folder, timeout=1800 if slow else 300)
-                done_python = True
-            elif s.kind == "toml":
-                _run_toml(s, folder)
-            else:
-                _run_command(s, folder, timeout=3600 if slow else 300)
-        except AssertionError as exc:  # go on: one report names every failing snippet
-            failures.append(str(exc))
-        print(f"{s.doc}:{s.line}: {s.kind} {time.perf_counter() - start:.1f} s")
+    if not runnable:
+        return skipped
+    (folder / "snippets.json").write_text(json.dumps([_item(s, folder) for s in runnable]))
+    driver = folder.parent / f"{folder.name}_driver.py"  # outside the user's folder
+    driver.write_text(_DRIVER)
+    results = folder.parent / f"{folder.name}_results.json"
+    done = subprocess.run(
+        [sys.executable, str(driver), str(folder / "snippets.json"), str(results)],
+        cwd=folder,
+        capture_output=True,
+        text=True,
+        timeout=3600 if slow else 300,
+        env=_env(),
+    )
+    report = json.loads(results.read_text()) if results.exists() else []
+    for r in report:
+        print(f"{r['where']}: {r['seconds']:.1f} s  `{r['text'][:60]}`")
+    failures = [
+        f"{r['where']}: `{r['text']}` exits {r['code']}\nstdout:\n{r['stdout']}\n"
+        f"stderr:\n{r['stderr']}"
+        for r in report
+        if r["code"] != 0
+    ]
+    if done.returncode != 0 or len(report) != len(runnable):
+        failures.append(f"the driver stopped ({done.returncode}):\n{done.stderr[-4000:]}")
     assert not failures, f"{len(failures)} snippet(s) fail:\n\n" + "\n\n".join(failures)
     return skipped
 
@@ -321,9 +355,9 @@ def inline_commands(path: Path) -> list[tuple[str, str]]:
     return [(_doc_id(path), " ".join(m.group(1).split())) for m in INLINE.finditer(text)]
 
 
-def test_every_inline_command_parses():
-    """The commands written in the prose name options the command line has (parsed, not run:
-    the blocks above run the commands; these are the same commands in sentences)."""
+def test_every_railmdo_command_parses():
+    """Every ``railmdo`` command of the prose, and of the blocks, the slow and the skipped
+    ones too, names options the command line has (parsed, not run; placeholders aside)."""
     import contextlib
     import io
     import shlex
@@ -333,7 +367,14 @@ def test_every_inline_command_parses():
     names = {a for m in COMMANDS for a in _command_names(m)}
     parsed, failed = 0, []
     for doc in DOCS:
-        for where, command in inline_commands(doc):
+        blocks = [
+            (f"{s.doc}:{s.line}", _without_options(s.text).removeprefix("pip install . && "))
+            for s in snippets(doc)
+            if s.kind == "command"
+        ]
+        for where, command in inline_commands(doc) + blocks:
+            if not command.startswith("railmdo "):
+                continue
             words = command.split()
             if "..." in command or " / " in command or "/" in words[1]:
                 continue  # a list of commands or an elision, not one command
