@@ -293,10 +293,28 @@ def _doc_id(path: Path) -> str:
     return path.relative_to(ROOT).as_posix()
 
 
+#: Files the default suite's snippets of a document say they write (checked after them).
+WRITES = {
+    "README.md": (
+        "my_vehicle.toml",  # railmdo init --examples
+        "my_psd.csv",
+        "stability.png",  # result.plot("stability.png")
+        "ride.png",
+        "contact.png",
+        "locus.png",  # railmdo stability ... --plot locus.png --csv locus.csv
+        "locus.csv",
+    ),
+    "docs/mdo.md": ("out/sellar.db", "out/convergence.png"),
+    "docs/study.md": ("study.toml",),
+}
+
+
 @pytest.mark.parametrize("doc", DOCS, ids=_doc_id)
 def test_short_snippets_run_as_printed(doc, tmp_path):
     for line in run_document(doc, tmp_path, slow=False):
         print(line)
+    for name in WRITES.get(_doc_id(doc), ()):
+        assert (tmp_path / name).stat().st_size > 0, f"{_doc_id(doc)} wrote no {name}"
 
 
 @pytest.mark.slow

@@ -65,3 +65,8 @@ def test_facade_is_lazy_and_complete():
         railmdo.StabilityOptions(speed_min=60.0, speed_max=100.0, track_modes=False),
     )
     assert 60.0 < result.critical_speed < 100.0
+
+
+def test_pandas_is_a_dependency_since_every_result_has_to_pandas():
+    deps = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
+    assert any(d.split(">")[0].split("=")[0].strip() == "pandas" for d in deps)

@@ -1,13 +1,10 @@
-"""``railmdo contact`` as a user runs it, and the README's contact-geometry snippet."""
+"""``railmdo contact`` as a user runs it (the README's contact-geometry snippet runs in
+tests/e2e/test_docs_snippets.py with the others)."""
 
 import json
-import re
-from pathlib import Path
 
 import pytest
 from cli_runner import railmdo
-
-README = Path(__file__).resolve().parents[4] / "README.md"
 
 
 def test_contact_json_table_and_plot(tmp_path):
@@ -56,13 +53,3 @@ def test_bad_input_is_one_line(tmp_path, monkeypatch, capsys, args, message):
     assert main(["contact", *args]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1, err
-
-
-def test_readme_snippet_runs_as_printed(tmp_path, monkeypatch):
-    text = README.read_text()
-    section = text[text.index("## Wheel-rail contact geometry") :]
-    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-    exec(compile(code, "README.md", "exec"), {})
-    assert (tmp_path / "contact.png").is_file()
