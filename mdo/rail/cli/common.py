@@ -92,14 +92,12 @@ def check_backend(args: argparse.Namespace) -> None:
     name = getattr(args, "backend", None)
     if name is None or not hasattr(args, "backend_capability"):
         return
-    from railmdo.adapters import UnknownBackendError, available_backends, get_backend
+    from railmdo.adapters import available_backends, get_backend
     from railmdo.vehiclemodels.port import CapabilityError, require
 
     if args.backend_capability is None:  # the command reports a backend that cannot load
         if name not in available_backends():
-            raise UnknownBackendError(
-                f"backend: unknown name {name!r}; available: {', '.join(available_backends())}"
-            )
+            get_backend(name)  # raises UnknownBackendError naming the available ones
         return
     backend = get_backend(name)
     try:
