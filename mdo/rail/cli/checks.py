@@ -19,6 +19,7 @@ from railmdo.mdo.rail.cli.common import (
     CliError,
     add_backend_option,
     add_vehicle_options,
+    progress_lines,
     vehicle_from_args,
 )
 from railmdo.vehiclemodels.port import Capability
@@ -101,7 +102,7 @@ def run_check(args: argparse.Namespace) -> int:
     vehicles = conformance_vehicles(args.thorough)
     if args.vehicle not in PRESETS or args.conicity is not None:
         vehicles[f"given ({vehicle.name})"] = vehicle
-    say = _progress_lines()
+    say = progress_lines("check")
     yardstick = _yardstick(args.backend, say)
     out: dict = {"yardstick": yardstick}
     lines = []
@@ -184,24 +185,6 @@ def _yardstick(name: str, say) -> str | None:
     return "exudyn"
 
 
-def _progress_lines():
-    """A function writing ``railmdo check: TEXT (elapsed)`` lines to stderr, so that a check
-    that takes minutes says what it is doing (stdout keeps the report, or the JSON)."""
-    import sys
-    import time
-
-    start = time.monotonic()
-
-    def say(text: str) -> None:
-        print(
-            f"railmdo check: {text} [{_duration(time.monotonic() - start)}]",
-            file=sys.stderr,
-            flush=True,
-        )
-
-    return say
-
-
 def _duration(seconds: float) -> str:
     for unit, size in (("d", 86400.0), ("h", 3600.0), ("min", 60.0)):
         if seconds >= size:
@@ -237,7 +220,7 @@ def check_study(args: argparse.Namespace) -> int:
         study.close()
     vehicle = study.vehicle
     backend = get_backend(config.execution.backend)
-    say = _progress_lines()
+    say = progress_lines("check")
     inertia = None
     if Capability.MASS_MATRIX in backend.capabilities:
         say("inertia: Pinocchio against the backend's mass matrix")

@@ -190,6 +190,23 @@ def write_output(option: str, path: Path, write: Callable[[Path], object]) -> No
         ) from exc
 
 
+def progress_lines(command: str) -> Callable[[str], None]:
+    """A function writing ``railmdo COMMAND: TEXT [elapsed]`` lines to stderr, so that a step
+    taking minutes says what it is doing (stdout keeps the result, or the JSON)."""
+    import sys
+    import time
+
+    from railmdo.mdo.progress import _fmt_time
+
+    start = time.monotonic()
+
+    def say(text: str) -> None:
+        elapsed = _fmt_time(time.monotonic() - start)
+        print(f"railmdo {command}: {text} [{elapsed}]", file=sys.stderr, flush=True)
+
+    return say
+
+
 def option_error(exc: Exception, options: dict[str, str]) -> CliError | None:
     """A model's message ``field: ...`` said with the command-line option of that field
     (``options``: field -> option), or None when the field has no option of its own."""

@@ -8,6 +8,7 @@ from pathlib import Path
 from railmdo.mdo.rail.cli.common import (
     CliError,
     add_backend_option,
+    progress_lines,
     writable_folder,
     write_output,
 )
@@ -55,7 +56,12 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         writable_folder("--out", args.out)
     try:
-        result = run(backend=args.backend, only=args.only, include_slow=args.all)
+        result = run(
+            backend=args.backend,
+            only=args.only,
+            include_slow=args.all,
+            progress=progress_lines("validate"),
+        )
     except ValidationInputError as exc:
         raise CliError(f"--{exc}") from exc  # the message starts with the option's name
     if args.json:

@@ -118,6 +118,7 @@ def run(
     backend: str | Backend | None = None,
     only: str | Sequence[str] | None = None,
     include_slow: bool = False,
+    progress=None,
 ) -> ValidationResult:
     """Run every catalogue case the backend's capabilities allow.
 
@@ -130,6 +131,9 @@ def run(
         :func:`~railmdo.mdo.rail.validation.catalogue.family_names`); all when None.
     include_slow
         Also run the cases flagged slow.
+    progress
+        Called with ``"FAMILY: N cases"`` before each family's cases run (a command line that
+        would be silent for minutes says what it runs).
 
     Returns
     -------
@@ -152,5 +156,10 @@ def run(
             else ""
         )
         notes.append(f"{name}: no cases yet (the discipline is not in the catalogue){lacks}")
-    rows = tuple(run_case(c, be, include_slow) for c in cases(requested))
+    todo, rows = cases(requested), []
+    for c in todo:
+        if progress is not None and (not rows or rows[-1].case.family != c.family):
+            progress(f"{c.family}: {sum(x.family == c.family for x in todo)} cases")
+        rows.append(run_case(c, be, include_slow))
+    rows = tuple(rows)
     return ValidationResult(be.name, rows, tuple(notes), tuple(requested))

@@ -63,6 +63,9 @@ def test_validate_only_runs_the_named_families(tmp_path):
     assert out.returncode == 0, out.stderr
     assert shown_cases(out.stdout) == {c.id for c in cases(["contact", "mdo"])}
     assert max(len(line) for line in out.stdout.splitlines()) <= 100  # was 214 wide
+    # what it runs, on stderr, family by family (the whole catalogue takes minutes)
+    said = [line.rpartition(" [")[0] for line in out.stderr.splitlines()]
+    assert said == [f"railmdo validate: {f}: {len(cases([f]))} cases" for f in ("contact", "mdo")]
     assert "PASSED" in out.stdout
 
 
