@@ -3,22 +3,26 @@ neutral temporary folder (not the clone), as a new user types them.
 
 What counts as a snippet:
 
-- a fenced ```python block: run as a script (each document's blocks in order in one
-  interpreter and namespace, later blocks use what earlier ones define, as a reader does;
-  ``__name__`` is ``"__main__"`` so the documented guards work with spawned workers);
+- a fenced ```python block: exec'd in the document's namespace (later blocks use what earlier
+  ones define, as a reader does; ``__name__`` is ``"__main__"`` so the documented guards work
+  with spawned workers);
 - a fenced ```toml block: a vehicle file (``base = ...``): loaded with ``load_vehicle``;
-- an indented block whose every line starts with ``railmdo``, ``python`` or ``pip``: one
-  shell command per line, run with bash in the document's folder (so ``railmdo init >
-  study.toml`` feeds the next line); the exit status must be 0;
-- anything else (a diagram, a formula, printed output) is not code and is listed as such.
+- an indented block whose every line starts with ``railmdo``, ``python``, ``pip``, ``dask``
+  or ``openssl``: one command per line, in the document's folder (so ``railmdo init >
+  study.toml`` feeds the next line); its exit status must be 0;
+- anything else (a diagram, a formula, printed output) is not code.
 
-A command is skipped, with its reason printed, when it holds a placeholder (an upper-case
-word such as ``HOST`` or ``RUN_FOLDER``, a made-up backend name, a remote cluster address) or
-is in :data:`MARKS`; optional parts written ``[...]`` are left out. Commands that take minutes
-(the full default study, the benchmarks) are marked slow: the default suite proves the short
-ones (about 30 s), ``pytest -m slow tests/e2e/test_docs_snippets.py`` runs the rest in the same
-order. docs/backends.md's python blocks are run (with assertions on their output) by
-tests/unit/adapters/test_backends_doc.py, and skipped here.
+A document's snippets run in order in one interpreter (:data:`_DRIVER`): a plain ``railmdo
+...`` line through the console script's own ``main`` (no interpreter start per command), any
+other line through bash. A snippet is skipped, with its reason printed, when it holds a
+placeholder (an upper-case word such as ``HOST`` or ``RUN_FOLDER``, the cluster addresses of
+docs/cluster.md's set-up) or is marked in :data:`MARKS`; optional parts written ``[...]`` are
+left out. Snippets that take minutes (the full default study, the benchmarks) are marked slow:
+the default suite runs the short ones (about 34 s of CPU), ``pytest -m slow
+tests/e2e/test_docs_snippets.py`` all of them in the same order. Every ``railmdo`` line, slow
+and skipped ones and those in the prose included, is also parsed against the command line.
+docs/backends.md's python blocks run with assertions on their output in
+tests/unit/adapters/test_backends_doc.py and are skipped here.
 """
 
 from __future__ import annotations
