@@ -154,6 +154,11 @@ def plot_file(option: str, path: Path, default_name: str) -> Path:
     return writable_file(option, target)
 
 
+def written(path: Path, existed: bool) -> str:
+    """The line naming a figure or table just written, saying when it replaced a file."""
+    return f"plot: {path}" + (" (replaced the existing file)" if existed else "")
+
+
 def writable_folder(option: str, path: Path) -> Path:
     """Check, before any computation, that files can be written into folder ``path`` (which
     need not exist yet: the probe creates it and removes what it created)."""

@@ -14,6 +14,7 @@ from railmdo.mdo.rail.cli.common import (
     plot_file,
     vehicle_from_args,
     write_output,
+    written,
 )
 from railmdo.vehiclemodels.curving_model import CurvingInputError
 from railmdo.vehiclemodels.port import Capability
@@ -142,6 +143,7 @@ def run(args: argparse.Namespace) -> int:
     nominal = nominal_vehicle(args)
     # every output is checked before the computation: nothing computed is lost to a bad path
     plot_path = None if args.plot is None else plot_file("--plot", args.plot, "curve.png")
+    replaces = plot_path is not None and plot_path.exists()
     backend = get_backend(args.backend)
     result = curving_performance(vehicle, backend, case, speed)
     base = result if nominal == vehicle else curving_performance(nominal, backend, case, speed)
@@ -158,5 +160,5 @@ def run(args: argparse.Namespace) -> int:
     if plot_path is not None:
         write_output("--plot", plot_path, result.plot)
         if not args.json:
-            print(f"plot: {plot_path}")
+            print(written(plot_path, replaces))
     return 0

@@ -14,6 +14,7 @@ from railmdo.mdo.rail.cli.common import (
     plot_file,
     vehicle_from_args,
     write_output,
+    written,
 )
 from railmdo.vehiclemodels.comfort import VERTICAL_WEIGHTINGS
 from railmdo.vehiclemodels.irregularity import TRACK_NAMES
@@ -104,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
     options = _options(args)
     # every output is checked before the computation: nothing computed is lost to a bad path
     plot_path = None if args.plot is None else plot_file("--plot", args.plot, "ride.png")
+    replaces = plot_path is not None and plot_path.exists()
     vehicle = vehicle_from_args(args)  # validated before any model is built
     result = ride_quality(vehicle, get_backend(args.backend), options)
     # the result first: a failing write afterwards loses nothing
@@ -116,5 +118,5 @@ def run(args: argparse.Namespace) -> int:
     if plot_path is not None:
         write_output("--plot", plot_path, result.plot)
         if not args.json:
-            print(f"plot: {plot_path}")
+            print(written(plot_path, replaces))
     return 0

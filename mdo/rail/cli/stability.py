@@ -14,6 +14,7 @@ from railmdo.mdo.rail.cli.common import (
     vehicle_from_args,
     writable_file,
     write_output,
+    written,
 )
 from railmdo.vehiclemodels.port import Capability
 from railmdo.vehiclemodels.stability import (
@@ -128,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     if plot_path is not None:
         write_output("--plot", plot_path, result.plot)
         if not args.json:
-            print(f"plot: {plot_path}" + (" (replaced the existing file)" if replaces else ""))
+            print(written(plot_path, replaces))
     if csv_path is not None:
         write_output("--csv", csv_path, result.to_csv)
         if not args.json:

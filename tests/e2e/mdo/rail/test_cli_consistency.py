@@ -91,3 +91,11 @@ def test_stability_writes_a_plot_only_when_asked_and_says_when_it_replaces_one(
     out = _run(capsys, monkeypatch, tmp_path, "stability", *FAST, "--plot", "locus.png")
     assert out.stdout.splitlines()[-1] == "plot: locus.png (replaced the existing file)"
     assert (tmp_path / "locus.png").stat().st_mtime_ns >= first
+
+
+def test_ride_says_when_its_figure_replaced_a_file(capsys, monkeypatch, tmp_path):
+    (tmp_path / "ride.png").write_bytes(b"old")
+    out = _run(capsys, monkeypatch, tmp_path, "ride", "--backend", "reference", "--plot", ".")
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines()[-1] == "plot: ride.png (replaced the existing file)"
+    assert (tmp_path / "ride.png").read_bytes()[:4] == b"\x89PNG"
