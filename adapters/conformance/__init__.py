@@ -345,6 +345,7 @@ def conformance_report(
     vehicles: dict[str, Vehicle] | None = None,
     thorough: bool = False,
     level: str | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> ConformanceReport:
     """Run the whole suite on ``backend`` (an object, or a registered name to load); never
     raises for anything the backend does: every failure is a finding.
@@ -361,6 +362,8 @@ def conformance_report(
         ``"model"`` (another model of the same vehicle: results and invariants, see
         :mod:`railmdo.adapters.conformance.model`); by default the level the backend declares
         as ``conformance_level`` (``"equivalent"`` if it declares none).
+    progress : called with a short text (``"curving on manchester @ 25 m/s (7/12)"``) before
+        each check runs, for a command line that would otherwise be silent for minutes.
     """
     from railmdo.adapters import BackendError, load_backend
     from railmdo.adapters.checked import unwrap
@@ -429,7 +432,9 @@ def conformance_report(
             else:
                 runs = [(vehicle_name, v, {}) for vehicle_name, v in vehicles.items()]
             check = MODEL_CHECKS[cap.value] if level == "model" else module.check
-            for run_label, vehicle, kwargs in runs:
+            for k, (run_label, vehicle, kwargs) in enumerate(runs, start=1):
+                if progress is not None:
+                    progress(f"{cap.value} on {run_label} ({k}/{len(runs)})")
                 try:
                     messages = check(backend, reference, vehicle, **kwargs)
                 except CapabilityError as exc:

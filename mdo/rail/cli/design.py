@@ -28,7 +28,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "report's knee of the EP-optimal set) or a design hash prefix of at least 6 "
         "characters (default best)",
     )
-    ex.add_argument("--out", type=Path, required=True, help="vehicle file (TOML) to write")
+    ex.add_argument(
+        "--out", type=Path, required=True, help="vehicle file (TOML) to write (required)"
+    )
     ex.add_argument(
         "--base",
         choices=PRESETS,

@@ -14,9 +14,11 @@ from railmdo.mdo.rail.cli.common import (
     plot_file,
     vehicle_from_args,
     write_output,
+    written,
 )
 from railmdo.vehiclemodels.comfort import VERTICAL_WEIGHTINGS
 from railmdo.vehiclemodels.irregularity import TRACK_NAMES
+from railmdo.vehiclemodels.port import Capability
 from railmdo.vehiclemodels.ride import KMH_PER_MS, RideInputError, RideOptions, option_range
 
 #: Command-line option of each RideOptions field the command sets.
@@ -47,7 +49,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=None,
         help=f"running speed in m/s ({option_range('speed')}; default 40)",
     )
-    speed.add_argument("--speed-kmh", type=float, default=None, help="running speed in km/h")
+    speed.add_argument(
+        "--speed-kmh", type=float, default=None, help="running speed in km/h (default 144)"
+    )
     p.add_argument(
         "--track",
         default=RideOptions.track,
@@ -73,15 +77,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="which ride model(s): vertical (A_R, the method's), lateral, or both with the "
         "comfort indices (default vertical)",
     )
-    add_backend_option(p)
+    add_backend_option(p, capability=Capability.VERTICAL)
     p.add_argument("--json", action="store_true", help="print a machine-readable result")
     p.add_argument(
         "--plot",
         type=Path,
         default=None,
         help="write the ride figure here, its suffix giving the format (PNG when it has none; "
-        "ride.png inside a folder); with --direction both the lateral figure goes beside it "
-        "as NAME_lateral.SUFFIX",
+        "ride.png inside a folder; default: none); with --direction both the lateral figure goes "
+        "beside it as NAME_lateral.SUFFIX",
     )
     p.set_defaults(run=run)
 
@@ -118,6 +122,7 @@ def run(args: argparse.Namespace) -> int:
         )
     # every output is checked before the computation: nothing computed is lost to a bad path
     plot_path = None if args.plot is None else plot_file("--plot", args.plot, "ride.png")
+    replaces = plot_path is not None and plot_path.exists()
     vehicle = vehicle_from_args(args)  # validated before any model is built
     backend = get_backend(args.backend)
     vertical = lateral = comfort = None
@@ -164,5 +169,5 @@ def run(args: argparse.Namespace) -> int:
             if not args.json:
                 print(f"lateral plot: {lateral_path}")
         if not args.json:
-            print(f"plot: {plot_path}")
+            print(written(plot_path, replaces))
     return 1 if lateral_error else 0
