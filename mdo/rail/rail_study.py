@@ -639,7 +639,7 @@ class RailStudy:
     def write_study_file(self) -> Path:
         """study.toml: the exact text the study was read from (or its validated values)."""
         path = self.folder / "study.toml"
-        text = self.text if self.text is not None else _to_toml(self.config.model_dump())
+        text = self.text if self.text is not None else _to_toml(self.config.dump())
         path.write_text(text)
         return path
 

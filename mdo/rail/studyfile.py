@@ -468,6 +468,14 @@ class StudyFile(_Section):
         return [Limit(n, b.min, b.max) for n, b in self.constraints.items()]
 
     # -- what the study uses -----------------------------------------------------------------
+    def dump(self) -> dict[str, Any]:
+        """The validated values as a study file's keys (None left out; ``seed`` left out when
+        ``seeds`` is given, since a file may give only one of them)."""
+        data = self.model_dump(exclude_none=True)
+        if self.seeds is not None:
+            data.pop("seed", None)
+        return data
+
     def run_seeds(self) -> list[int]:
         """The seeds every run is repeated with (``seeds``, else ``[seed]``)."""
         return list(self.seeds) if self.seeds is not None else [self.seed]

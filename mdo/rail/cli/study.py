@@ -177,7 +177,7 @@ def _default_study():
         f"# the shipped default study, run with the disciplines installed here "
         f"({', '.join(present)}; missing: {', '.join(missing)})\n"
     )
-    return config, head + _to_toml(config.model_dump(exclude_none=True))
+    return config, head + _to_toml(config.dump())
 
 
 def _default_folder(name: str) -> Path:
@@ -276,7 +276,7 @@ def _with_seeds(config, text: str, seeds: str):
     except StudyFileError as exc:
         raise CliError(str(exc)) from None
     head = f"# {config.name}, run with --seeds {seeds}\n"
-    return config, head + _to_toml(config.model_dump(exclude_none=True))
+    return config, head + _to_toml(config.dump())
 
 
 def run(args: argparse.Namespace) -> int:

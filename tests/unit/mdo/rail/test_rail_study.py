@@ -109,3 +109,16 @@ def test_an_unknown_backend_of_one_discipline_is_named():
         )
     with pytest.raises(StudyFileError, match=r"execution\.backends\.lateral"):
         RailStudy.from_arguments(execution={"backends": {"lateral": "exudyn"}})
+
+
+def test_a_study_with_seeds_writes_a_study_file_that_reads_back(tmp_path):
+    """``railmdo run --seeds`` keeps the study as text in the run folder; resume reads it."""
+    from railmdo.mdo.rail.cli.study import _with_seeds
+    from railmdo.mdo.rail.studyfile import load_study, read_study_text
+
+    config, text = _with_seeds(*load_study("default"), "0,1,2")
+    assert read_study_text(text).run_seeds() == [0, 1, 2]
+    s = RailStudy(config, tmp_path, progress=None)
+    s.write_study_file()
+    assert RailStudy(config, tmp_path / "x", progress=None, text=None).config.seeds == [0, 1, 2]
+    assert read_study_text((tmp_path / "study.toml").read_text()).seeds == [0, 1, 2]
