@@ -308,6 +308,28 @@ def _guard_hint() -> str:
     )
 
 
+#: What each worker process is started with: one BLAS/OpenMP thread. A pool of N processes on
+#: N cores must not run N x N threads, and the answers must not depend on where a design ran:
+#: Dask's workers get exactly this (``distributed.nanny.pre-spawn-environ``), and a threaded
+#: BLAS rounds a 34 x 34 eigenvalue problem differently (a critical speed in its 14th digit).
+WORKER_ENVIRONMENT = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+
+
+@contextlib.contextmanager
+def _one_blas_thread():
+    """The environment a spawned worker starts with (it copies the parent's at start)."""
+    saved = {k: os.environ.get(k) for k in WORKER_ENVIRONMENT}
+    os.environ.update(WORKER_ENVIRONMENT)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 class _Worker:
     """One worker process, its pipe, its shared "running task" slot and its chunk."""
 
@@ -322,7 +344,7 @@ class _Worker:
             # not daemonic, so that a discipline may start processes of its own; pools left
             # open at exit are closed by _close_all (atexit)
         )
-        with _sigint_ignored():
+        with _sigint_ignored(), _one_blas_thread():
             self.process.start()
         child_end.close()
         self.conn = parent_end

@@ -177,12 +177,22 @@ def _failure(name: str, inputs: Mapping[str, float], exc: Exception) -> Exceptio
     return AnalysisError(inputs, f"{name}: {type(exc).__name__}: {exc}")
 
 
+#: Decimal digits (m/s) of the study's V_c; see :func:`reported_critical_speed`.
+VC_DIGITS = 6
+VC_RESOLUTION = 10.0**-VC_DIGITS
+
+
 def reported_critical_speed(result) -> float | None:
     """The study's V_c of a stability result (m/s): the crossing; ``speed_max`` for a vehicle
     stable over the whole range (a lower bound), ``speed_min`` for one unstable at its start;
-    None when round-off leaves the verdict open (indeterminate)."""
+    None when round-off leaves the verdict open (indeterminate).
+
+    The crossing is reported to :data:`VC_RESOLUTION` (1e-6 m/s, a thousandth of the study's
+    speed tolerance): the Newton root's last digits (about 1e-11 m/s) depend on how many
+    threads the BLAS that solved its eigenvalue problems ran, so without the rounding the same
+    design would store other bits on Dask's one-thread workers than in a threaded process."""
     if result.critical_speed is not None:
-        return float(result.critical_speed)
+        return round(float(result.critical_speed), VC_DIGITS)
     if result.indeterminate:
         return None
     options = result.options

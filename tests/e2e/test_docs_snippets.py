@@ -53,6 +53,11 @@ _PLUGIN = "installed in a throwaway folder by tests/e2e/adapters/test_example_ba
 
 #: (document, start of the command or block, "slow" | "skip", reason): every entry must match a
 #: snippet (a test checks it), so a mark cannot outlive the text it was written for.
+_SERVE = "serves until Ctrl-C; tests/e2e/mdo/test_dashboard.py runs it on a real study"
+_FRAGMENT = (
+    "a study file's keys, not a vehicle file; tests/unit/mdo/rail/test_study_constraints.py "
+    "and test_robust.py read them"
+)
 MARKS: tuple[tuple[str, str, str, str], ...] = (
     ("README.md", "pip install . && railmdo run", "slow", "the full default study (~4.5 min)"),
     ("README.md", "python -m pip install", "skip", "installs the package and runs this suite"),
@@ -70,6 +75,9 @@ MARKS: tuple[tuple[str, str, str, str], ...] = (
     ("docs/study.md", "railmdo resume run1", "slow", "needs run1 of the full default study"),
     ("docs/study.md", "railmdo report run1", "slow", "needs run1 of the full default study"),
     ("docs/study.md", "from railmdo.mdo.rail import RailStudy", "slow", "the full default study"),
+    ("docs/study.md", "railmdo serve run1", "skip", _SERVE),
+    ("docs/study.md", 'disciplines = ["stability", "curving"]', "skip", _FRAGMENT),
+    ("docs/study.md", "[robust]", "skip", _FRAGMENT),
     ("docs/cluster.md", "python -m pip install", "skip", "installs the dask extra"),
     ("docs/cluster.md", "railmdo run study.toml", "slow", "the full default study"),
     ("docs/backends.md", "railmdo check --backend mine", "skip", "mine: the reader's backend"),

@@ -267,9 +267,8 @@ def check_study(args: argparse.Namespace) -> int:
         return 0 if ok else 1
     print(
         f"{args.study}: valid ({config.name}: {', '.join(config.disciplines)}, "
-        f"{len(study.design_space.names)} design variables, {len(study.plan())} run(s); "
-        + ", ".join(f"{d} on {config.backend_for(d)}" for d in config.disciplines)
-        + ")"
+        f"{len(study.design_space.names)} design variables, {len(study.plan())} run(s), "
+        f"{_backends(config)})"
     )
     if inertia is not None:
         print(inertia.format())
@@ -306,3 +305,11 @@ def _budget_parts(study) -> str:
     return " + ".join(
         f"{n} run{'s' if n > 1 else ''} ({kind}) x {size}" for (kind, size), n in parts.items()
     )
+
+
+def _backends(config) -> str:
+    """``backend exudyn``, or each discipline's when they differ."""
+    used = {d: config.backend_for(d) for d in config.disciplines}
+    if len(set(used.values())) == 1:
+        return f"backend {next(iter(used.values()))}"
+    return "backends " + ", ".join(f"{d} {b}" for d, b in used.items())

@@ -96,7 +96,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=Path,
         default=None,
         help="file for the EN 14363 running-safety panels (Sum Y, Y/Q, dQ/Q0 2 m means with "
-        "their limits; safety.png inside a folder)",
+        "their limits; safety.png inside a folder; default: none)",
     )
     cu.set_defaults(run=run)
 

@@ -39,12 +39,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--levels", type=int, default=None, help="Morris grid levels, even (default: 4)")
     p.add_argument("--seed", type=int, default=None, help="sampling seed (default: the study's)")
-    p.add_argument("--out", type=Path, required=True, help="folder: store, report, CSV, plot")
+    p.add_argument(
+        "--out", type=Path, required=True, help="folder: store, report, CSV, plot (required)"
+    )
     p.add_argument(
         "--workers", type=int, default=None, help="worker processes (default: the study's)"
     )
     p.add_argument(
-        "--scheduler", default=None, help="Dask tcp://HOST:PORT or local:N (railmdo[dask])"
+        "--scheduler",
+        default=None,
+        help="Dask tcp://HOST:PORT or local:N (railmdo[dask]; default: the study's)",
     )
     p.add_argument(
         "--timeout",

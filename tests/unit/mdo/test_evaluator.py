@@ -98,3 +98,23 @@ def test_after_a_worker_dies_only_the_task_it_was_running_is_run_again():
     assert pool.reruns == 1 and pool.restarts == 2
     ser = run_all(SerialEvaluator(f), f, chosen[:1] + chosen[2:])
     assert [r.outputs for r in ser] == [r.outputs for r in par[:2] + par[4:]]
+
+
+def test_pool_workers_run_one_blas_thread_as_dask_workers_do():
+    """The same design gives the same bits on the local pool and on Dask: both start their
+    workers with one BLAS thread (a threaded BLAS rounds eigenvalue problems differently)."""
+    import os
+
+    from railmdo.mdo.evaluator import WORKER_ENVIRONMENT, _one_blas_thread
+
+    before = {k: os.environ.get(k) for k in WORKER_ENVIRONMENT}
+    with _one_blas_thread():
+        assert all(os.environ[k] == "1" for k in WORKER_ENVIRONMENT)
+    assert {k: os.environ.get(k) for k in WORKER_ENVIRONMENT} == before  # the parent's kept
+    pytest.importorskip("distributed")  # its defaults enter dask's config on import
+    import dask
+
+    dask_env = dask.config.get("distributed.nanny.pre-spawn-environ")
+    assert {k: str(v) for k, v in dask_env.items() if k in WORKER_ENVIRONMENT} == (
+        WORKER_ENVIRONMENT
+    )
