@@ -19,6 +19,8 @@ from railmdo.mdo.rail.cli.common import (
     CliError,
     add_backend_option,
     add_vehicle_options,
+    backend_from_args,
+    backend_options,
     progress_lines,
     vehicle_from_args,
 )
@@ -54,6 +56,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--thorough", action="store_true", help="random designs, curving at every speed (minutes)"
     )
+    p.add_argument(
+        "--level",
+        choices=("equivalent", "model"),
+        default=None,
+        help="conformance level: equivalent (railmdo's equations: matrices and histories) or "
+        "model (another model of the vehicle: V_c, ride, steady curving, invariants); "
+        "default: the level the backend declares",
+    )
     p.set_defaults(run=run_check)
 
 
@@ -76,10 +86,9 @@ def _inertia(vehicle, backend) -> tuple[dict, str, bool]:
 
 
 def run_inertia(args: argparse.Namespace) -> int:
-    from railmdo.adapters import get_backend
     from railmdo.vehiclemodels.port import Capability, require
 
-    backend = get_backend(args.backend)
+    backend = backend_from_args(args)
     require(backend, Capability.MASS_MATRIX)  # a user error, before any model is built
     vehicle = vehicle_from_args(args)
     out, text, ok = _inertia(vehicle, backend)
@@ -113,23 +122,26 @@ def run_check(args: argparse.Namespace) -> int:
         out["conformance"] = {"skipped": SELF_CHECK}
     else:
         say(f"conformance suite on {args.backend!r} against {yardstick!r}")
+        options = backend_options(args)
         report = conformance_report(
-            args.backend,
+            backend_from_args(args) if options else args.backend,  # a name: the registry too
             reference=None if yardstick == "reference" else get_backend(yardstick),
             vehicles=vehicles,
             thorough=args.thorough,
             progress=say,
+            level=args.level,
         )
         out["conformance"] = report.to_json_dict()
         ok = report.ok
     if report is None or report.ok:  # the backend loads and is well-formed: this vehicle
-        backend = get_backend(args.backend)
+        backend = backend_from_args(args)
         if Capability.MASS_MATRIX in backend.capabilities:
             say("inertia: Pinocchio against the backend's mass matrix")
             out["inertia"], text, passed = _inertia(vehicle, backend)
             lines.append(text)
             ok = ok and passed
-        if yardstick is not None and Capability.LATERAL in backend.capabilities:
+        equivalent = report is None or report.level == "equivalent"  # model: V_c compared
+        if yardstick is not None and equivalent and Capability.LATERAL in backend.capabilities:
             say(f"lateral eigenvalues against {yardstick!r} on {vehicle.name!r}")
             agreement = backend_agreement(vehicle, args.backend, yardstick)
             out["backends"] = agreement

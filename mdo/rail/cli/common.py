@@ -83,7 +83,34 @@ def add_backend_option(
     p.add_argument(
         "--backend", action=_BackendOption, default=default, capability=capability, **kwargs
     )
+    p.add_argument(
+        "--backend-option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="an option of the backend's constructor, checked against what it declares "
+        "(`railmdo backends --verbose` lists them); repeatable (default: none)",
+    )
     p.set_defaults(backend_capability=capability)
+
+
+def backend_options(args: argparse.Namespace) -> dict[str, str]:
+    """``--backend-option KEY=VALUE`` as a mapping (values converted by the backend's
+    declared types when it is made)."""
+    out = {}
+    for item in getattr(args, "backend_option", None) or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise CliError(f"--backend-option: give KEY=VALUE, e.g. step=1e-5 (got {item!r})")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def backend_from_args(args: argparse.Namespace):
+    """The ``--backend`` made with its ``--backend-option`` values."""
+    from railmdo.adapters import get_backend
+
+    return get_backend(args.backend, backend_options(args))
 
 
 def check_backend(args: argparse.Namespace) -> None:
@@ -99,7 +126,7 @@ def check_backend(args: argparse.Namespace) -> None:
         if name not in available_backends():
             get_backend(name)  # raises UnknownBackendError naming the available ones
         return
-    backend = get_backend(name)
+    backend = get_backend(name, backend_options(args))  # a bad option: one line, here
     try:
         require(backend, args.backend_capability)
     except CapabilityError as exc:

@@ -10,6 +10,7 @@ from railmdo.mdo.rail.cli.common import (
     CliError,
     add_backend_option,
     add_vehicle_options,
+    backend_from_args,
     option_error,
     plot_file,
     vehicle_from_args,
@@ -121,7 +122,6 @@ def nominal_vehicle(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
-    from railmdo.adapters import get_backend
     from railmdo.vehiclemodels.curving import curving_performance
     from railmdo.vehiclemodels.curving_model import check_case_fits, check_speed
 
@@ -156,7 +156,7 @@ def run(args: argparse.Namespace) -> int:
         else plot_file("--safety-plot", args.safety_plot, "safety.png")
     )
     replaces = plot_path is not None and plot_path.exists()
-    backend = get_backend(args.backend)
+    backend = backend_from_args(args)
     result = curving_performance(vehicle, backend, case, speed)
     base = result if nominal == vehicle else curving_performance(nominal, backend, case, speed)
     # the result first: a failing write afterwards loses nothing

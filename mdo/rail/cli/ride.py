@@ -10,6 +10,7 @@ from railmdo.mdo.rail.cli.common import (
     CliError,
     add_backend_option,
     add_vehicle_options,
+    backend_from_args,
     option_error,
     plot_file,
     vehicle_from_args,
@@ -110,7 +111,6 @@ def _options(args: argparse.Namespace) -> RideOptions:
 
 
 def run(args: argparse.Namespace) -> int:
-    from railmdo.adapters import get_backend
     from railmdo.vehiclemodels.lateral_ride import lateral_ride, ride_comfort
     from railmdo.vehiclemodels.ride import RideAnalysisError, ride_quality
 
@@ -124,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
     plot_path = None if args.plot is None else plot_file("--plot", args.plot, "ride.png")
     replaces = plot_path is not None and plot_path.exists()
     vehicle = vehicle_from_args(args)  # validated before any model is built
-    backend = get_backend(args.backend)
+    backend = backend_from_args(args)
     vertical = lateral = comfort = None
     lateral_error = ""
     if args.direction in ("vertical", "both"):

@@ -10,6 +10,7 @@ from railmdo.mdo.rail.cli.common import (
     CliError,
     add_backend_option,
     add_vehicle_options,
+    backend_from_args,
     plot_file,
     vehicle_from_args,
     writable_file,
@@ -107,7 +108,6 @@ def _options(args: argparse.Namespace) -> StabilityOptions:
 
 
 def run(args: argparse.Namespace) -> int:
-    from railmdo.adapters import get_backend
     from railmdo.vehiclemodels.plots import DEFAULT_PLOT_NAME
     from railmdo.vehiclemodels.stability import critical_speed
 
@@ -117,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
     replaces = plot_path is not None and plot_path.exists()
     csv_path = None if args.csv is None else writable_file("--csv", args.csv)
     vehicle = vehicle_from_args(args)  # validated before any model is built
-    result = critical_speed(vehicle, get_backend(args.backend), options)
+    result = critical_speed(vehicle, backend_from_args(args), options)
     # the result first: a failing write afterwards loses nothing
     if args.json:
         out = result.to_json_dict()

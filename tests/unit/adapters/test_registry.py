@@ -489,3 +489,19 @@ def test_cli_backends_verbose_shows_declared_options_and_ranges(third_party, cap
     assert "tunable: option mode: str, default 'a', one of a, b" in out
     assert "narrow: valid for wheel_rail.conicity from 0.05 to 0.2" in out
     assert "narrow: valid for speed <= 20" in out
+
+
+def test_cli_backend_option_reaches_the_constructor_or_is_refused(third_party, capsys):
+    from railmdo.mdo.rail.cli import main
+
+    assert main(["stability", "--backend", "tunable", "--backend-option", "scale=0.85"]) == 0
+    scaled = capsys.readouterr().out
+    assert main(["stability", "--backend", "tunable"]) == 0
+    plain = capsys.readouterr().out
+    assert "critical speed: 84.11 m/s" in plain and "critical speed: 75.11 m/s" in scaled
+    assert main(["stability", "--backend", "tunable", "--backend-option", "scale=9"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        "railmdo: error: backend 'tunable': option scale: must be float, default 1.0, from 0.5 "
+        "to 2 (got 9.0)"
+    ]
