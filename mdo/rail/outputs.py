@@ -113,6 +113,26 @@ for _o in (
     register(_o)
 
 
+def _safety(name: str) -> Callable[[Any], float]:
+    """A reader of one EN 14363 value of a curving result (``CurvingResult.safety``)."""
+
+    def read(result) -> float:
+        return float(result.safety.values()[name])
+
+    return read
+
+
+# the running-safety assessment of the curving run (vehiclemodels/safety.py, issue 22)
+for _name, _unit, _text in (
+    ("y_over_q_max", "-", "largest (Y/Q)_2m of any wheel (EN 14363; limit 0.8)"),
+    ("sum_y_ratio_max", "-", "largest (Sum Y)_2m over its wheelset's Prud'homme limit"),
+    ("dq_over_q_max", "-", "largest wheel unloading (dQ/Q0)_2m of any wheel"),
+    ("y_qst_ratio", "-", "quasi-static guiding force Yqst over its limit"),
+    ("q_qst_ratio", "-", "quasi-static vertical wheel force Qqst over its limit"),
+):
+    register(Output(_name, "curving", _unit, _text, _safety(_name)))
+
+
 def _reported_critical_speed(result) -> float:
     from railmdo.mdo.rail.disciplines import reported_critical_speed
 

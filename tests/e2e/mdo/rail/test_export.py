@@ -6,6 +6,7 @@ import json
 import pytest
 from cli_runner import railmdo
 from railmdo.adapters import get_backend
+from railmdo.mdo.rail.disciplines import reported_critical_speed
 from railmdo.mdo.rail.export import export_design
 from railmdo.mdo.rail.rail_study import RailStudy, load_results
 from railmdo.mdo.rail.report import final_best
@@ -48,7 +49,8 @@ def test_the_exported_best_design_reads_back_to_the_recorded_critical_speed(fold
     vehicle = load_vehicle(done.path)
     assert vehicle == study.design_space.vehicle(best.design).replace(**{"meta.name": vehicle.name})
     options = study.config.stability.options()  # the study's own: V_c to 1e-3 m/s
-    vc = critical_speed(vehicle, get_backend("exudyn"), options).critical_speed
+    # the study's V_c rule (the crossing to 1e-6 m/s), applied to a fresh analysis
+    vc = reported_critical_speed(critical_speed(vehicle, get_backend("exudyn"), options))
     assert vc == pytest.approx(best.outputs["critical_speed"], rel=1e-12)
     # the command line: the same file, and its criteria through `railmdo evaluate`
     out = railmdo(

@@ -233,3 +233,26 @@ def test_curving_and_ride_limits_read_their_full_results():
     )
     assert 0 < values["peak_unloading"] < 1
     assert 0 < values["working_space_rms"] < 0.05 and 0 < values["sperling_wz_max"] < 5
+
+
+def test_the_running_safety_values_are_constraints_by_name():
+    """Issue 22's EN 14363 outputs plug into [constraints] by name and read the curving
+    result's own assessment."""
+    from railmdo.adapters import get_backend
+    from railmdo.mdo.rail.outputs import OUTPUTS, constraint_outputs
+    from railmdo.mdo.rail.studyfile import parse_study
+    from railmdo.vehiclemodels.curving import curving_performance
+    from railmdo.vehiclemodels.track import CurveCase
+    from railmdo.vehiclemodels.vehicle import load_vehicle
+
+    config = parse_study(
+        {"disciplines": ["curving"], "constraints": {"y_over_q_max": {"max": 0.8}}}, "t"
+    )
+    assert [(lim.output, lim.maximum) for lim in config.limits()] == [("y_over_q_max", 0.8)]
+    assert OUTPUTS["y_over_q_max"].discipline == "curving"
+    case = CurveCase(tangent=30.0, transition=40.0, curve_length=60.0)
+    result = curving_performance(load_vehicle("he_mcphee_2005"), get_backend("exudyn"), case)
+    got = constraint_outputs((("y_over_q_max", "max", 0.8),), result)
+    value = result.safety.values()["y_over_q_max"]
+    assert 0.0 < value < 0.8
+    assert list(got.values()) == [pytest.approx((value - 0.8) / 0.8)]
