@@ -52,6 +52,8 @@ class StabilityData:
     speeds: np.ndarray
     eigenvalues: np.ndarray
     critical_speed: float | None
+    #: the tracked branches' mode names per speed and branch (None: not tracked)
+    labels: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -72,6 +74,8 @@ def save_details(folder: Path, details: dict) -> None:
             entry["critical_speed"] = r.critical_speed
             arrays[f"{i}_speeds"] = np.asarray(r.speeds, float)
             arrays[f"{i}_eigenvalues"] = np.asarray(r.eigenvalues, complex)
+            if getattr(r, "tracked", False):  # branches with their mode names (text, no pickle)
+                arrays[f"{i}_labels"] = np.asarray(r.labels, dtype=str)
         if "curving" in d:
             r = d["curving"]
             arrays[f"{i}_peak_angle_of_attack"] = np.asarray(r.peak_angle_of_attack, float)
@@ -97,7 +101,10 @@ def load_details(folder: Path) -> dict:
             if f"{i}_eigenvalues" in arrays:
                 vc = m["critical_speed"]
                 d["stability"] = StabilityData(
-                    arrays[f"{i}_speeds"], arrays[f"{i}_eigenvalues"], vc and float(vc)
+                    arrays[f"{i}_speeds"],
+                    arrays[f"{i}_eigenvalues"],
+                    vc and float(vc),
+                    arrays.get(f"{i}_labels"),
                 )
             if f"{i}_peak_lv" in arrays:
                 d["curving"] = CurvingData(

@@ -267,27 +267,64 @@ def plot_parallel(
 
 
 def plot_root_loci(details: dict, folder: Path) -> Path | None:
+    """Root loci of the nominal and best designs: tracked branches as lines from the lowest
+    to the highest speed, one colour per mode name, named at their end, the critical crossing
+    starred (a result without tracked branches: points coloured by speed)."""
     shown = [(k, v["stability"]) for k, v in details.items() if "stability" in v]
     if not shown:
         return None
-    fig = _figure(figsize=(4.5 * len(shown), 4.2))
+    fig = _figure(figsize=(4.5 * len(shown), 4.4))
     axes = fig.subplots(1, len(shown), squeeze=False, sharey=True)[0]
+    names = sorted(
+        {
+            str(n)
+            for _, r in shown
+            if getattr(r, "labels", None) is not None
+            for n in r.labels.ravel()
+        }
+    )
+    colours = {n: f"C{k % 10}" for k, n in enumerate(names)}
+    sc = None
     for ax, (name, r) in zip(axes, shown, strict=True):
         w = r.eigenvalues
         upper = w.imag > 1e-6
-        sp = np.broadcast_to(r.speeds[:, None], w.shape)
-        sc = ax.scatter(
-            w.real[upper], w.imag[upper] / (2 * np.pi), c=sp[upper], s=5, cmap="viridis"
-        )
+        labels = getattr(r, "labels", None)
+        if labels is not None and labels.shape == w.shape:
+            for j in range(w.shape[1]):
+                branch = w[:, j]
+                keep = branch.imag > 1e-6
+                if keep.sum() < 2:
+                    continue
+                mode = str(labels[:, j][keep][-1])
+                x, y = branch.real[keep], branch.imag[keep] / (2 * np.pi)
+                ax.plot(x, y, "-", lw=1.0, color=colours[mode])
+                ax.plot(x[0], y[0], "o", ms=2.5, color=colours[mode])  # the lowest speed
+                seen = np.flatnonzero((x > -15.0) & (x < 2.0))  # named where it leaves the view
+                if seen.size:
+                    ax.annotate(mode, (x[seen[-1]], y[seen[-1]]), fontsize=6, color=colours[mode])
+        else:
+            sp = np.broadcast_to(r.speeds[:, None], w.shape)
+            sc = ax.scatter(
+                w.real[upper], w.imag[upper] / (2 * np.pi), c=sp[upper], s=5, cmap="viridis"
+            )
+        if r.critical_speed is not None:  # the crossing: the branch whose real part is ~0
+            k = int(np.argmin(np.abs(r.speeds - r.critical_speed)))
+            j = int(np.argmax(np.where(upper[k], w[k].real, -np.inf)))
+            ax.plot(0.0, w[k, j].imag / (2 * np.pi), "*", ms=12, color="k")
         ax.axvline(0, c="k", lw=0.8)
         ax.set_xlim(max(-15.0, float(w.real[upper].min()) if upper.any() else -15.0), 2.0)
-        vc = "none in range" if r.critical_speed is None else f"{r.critical_speed:.1f} m/s"
+        vc = (
+            "none in range"
+            if r.critical_speed is None
+            else f"{r.critical_speed:.1f} m/s ({r.critical_speed * 3.6:.0f} km/h)"
+        )
         ax.set_title(f"{name}: V_c {vc}", fontsize=9)
         ax.set_xlabel("real part (1/s)")
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel("frequency (Hz)")
-    fig.colorbar(sc, ax=list(axes), label="speed (m/s)")
-    fig.suptitle("root loci of the nominal and best designs (speed in m/s)")
+    if sc is not None:
+        fig.colorbar(sc, ax=list(axes), label="speed (m/s)")
+    fig.suptitle("root loci: tracked branches (o lowest speed), * the critical crossing")
     return _save(fig, folder / "root_loci.png")
 
 
