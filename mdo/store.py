@@ -423,13 +423,13 @@ def decode_row(db, row, cache: dict) -> Evaluation:
     """The :class:`Evaluation` of one row selected with :data:`_COLUMNS`, over connection ``db``
     (the store's own or a read-only reader's); ``cache`` keeps the layouts read."""
     h, design, outputs, status, error, wall, worker, calls, seed, dl, dv, ol, ov = row
-    if dv is not None:
-        names, st = _layout(db, dl, cache)
+    if dv is not None:  # the layouts are a handful: the cache answers all but the first
+        names, st = cache.get(dl) or _layout(db, dl, cache)
         decoded = dict(zip(names, st.unpack(dv)))  # noqa: B905 - one length by layout
     else:
         decoded = json.loads(design)
     if ov is not None:
-        names, st = _layout(db, ol, cache)
+        names, st = cache.get(ol) or _layout(db, ol, cache)
         out = dict(zip(names, st.unpack(ov)))  # noqa: B905
     else:
         out = None if outputs is None else json.loads(outputs)
