@@ -59,7 +59,7 @@ _FRAGMENT = (
     "and test_robust.py read them"
 )
 MARKS: tuple[tuple[str, str, str, str], ...] = (
-    ("README.md", "pip install . && railmdo run", "slow", "the full default study (~4.5 min)"),
+    ("README.md", "pip install . && railmdo run", "slow", "the full default study (~3.5 min)"),
     ("README.md", "python -m pip install", "skip", "installs the package and runs this suite"),
     ("README.md", "railmdo check ", "slow", "every conformance case on Exudyn (~1.5 min)"),
     ("README.md", "railmdo validate   ", "slow", "the whole catalogue on Exudyn (minutes)"),
@@ -70,7 +70,7 @@ MARKS: tuple[tuple[str, str, str, str], ...] = (
     ("README.md", "railmdo curve ", "slow", "~8 s; the curving block above runs the model"),
     ("docs/mdo.md", "python -m railmdo.examples.sellar", "slow", _SELLAR),
     ("docs/study.md", "pip install . && railmdo run", "slow", "the full default study"),
-    ("docs/study.md", "railmdo run study.toml", "slow", "the full default study (~4.5 min)"),
+    ("docs/study.md", "railmdo run study.toml", "slow", "the full default study (~3.5 min)"),
     ("docs/study.md", "railmdo run exp1_single", "slow", "experiment 1 (~2 min)"),
     ("docs/study.md", "railmdo resume run1", "slow", "needs run1 of the full default study"),
     ("docs/study.md", "railmdo report run1", "slow", "needs run1 of the full default study"),
