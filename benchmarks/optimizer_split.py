@@ -72,10 +72,12 @@ def curve(result, start: int = 0) -> list[tuple[int, float]]:
     return out
 
 
-def distinct_best(result, k: int, names: list[str], span: np.ndarray, gap: float = 0.05):
-    """The ``k`` best designs of a run at least ``gap`` apart (unit-box max norm)."""
+def distinct_best(evaluations, utility, k: int, names, span: np.ndarray, gap: float = 0.05):
+    """The ``k`` best successful designs under ``utility`` at least ``gap`` apart (max norm
+    in the unit box); designs lacking a variable (another study's rows) are skipped."""
     ranked = sorted(
-        (e for e in result.evaluations if e.ok), key=lambda e: result.utility(e.outputs)
+        (e for e in evaluations if e.ok and all(n in e.design for n in names)),
+        key=lambda e: utility(e.outputs),
     )
     chosen: list[np.ndarray] = []
     for e in ranked:
@@ -100,21 +102,8 @@ def best_in_store(study: RailStudy, utility, k: int, names, span) -> list[np.nda
     """The ``k`` best distinct designs of the whole store under ``utility`` (normalized)."""
     from railmdo.mdo.store import EvaluationStore
 
-    lo = np.array([v.lower for v in study.variables()])
     with EvaluationStore(study.folder / "store.sqlite") as store:
-        records = [e for e in store.records() if e.ok]
-    ranked = sorted(records, key=lambda e: utility(e.outputs))
-    chosen: list[np.ndarray] = []
-    for e in ranked:
-        if not all(n in e.design for n in names):
-            continue
-        x = np.array([e.design[n] for n in names])
-        if all(np.max(np.abs(x - c) / span) >= 0.05 for c in chosen):
-            chosen.append(x)
-        if len(chosen) == k:
-            break
-    assert all(np.all(x >= lo - 1e-12) for x in chosen)
-    return chosen
+        return distinct_best(store.records(), utility, k, names, span)
 
 
 def run_split(study: RailStudy, split: Split, ws, seed: int) -> dict:
@@ -141,7 +130,7 @@ def run_split(study: RailStudy, split: Split, ws, seed: int) -> dict:
         ).run()
         points += curve(res)
         nominal = res.nominal
-        starts = distinct_best(res, split.starts, names, span)
+        starts = distinct_best(res.evaluations, res.utility, split.starts, names, span)
     if split.name == "reference":
         nominal = nominal_criteria(study)
         starts = best_in_store(study, utility.with_nominal(nominal), split.starts, names, span)

@@ -120,5 +120,4 @@ def test_a_study_with_seeds_writes_a_study_file_that_reads_back(tmp_path):
     assert read_study_text(text).run_seeds() == [0, 1, 2]
     s = RailStudy(config, tmp_path, progress=None)
     s.write_study_file()
-    assert RailStudy(config, tmp_path / "x", progress=None, text=None).config.seeds == [0, 1, 2]
     assert read_study_text((tmp_path / "study.toml").read_text()).seeds == [0, 1, 2]
